@@ -8,21 +8,22 @@ an error of fest (``fest.errors.FestError``) prints its message and exits with 1
 Subcommands
 -----------
 reproduce
-    The experiments of Chapter 4, their figures and claims (:mod:`fest.reproduce`), after a
+    The experiments of Chapter 4, their figures and claims (:mod:`fest.commands.reproduce`), after a
     summary of every enumerable domain solved by value iteration (Alg. 2).
 run DOMAIN METHOD
-    One experiment (:func:`fest.experiments.run`): the mean of each episode over the runs is
+    One experiment (:func:`fest.experiments.runs.run`): the mean of each episode over the runs is
     printed, the whole table written with ``--out``.
 bench
-    Speed and size ratios measured side by side (:mod:`fest.bench`).
+    Speed and size ratios measured side by side (:mod:`fest.commands.bench`).
 draw KIND DOMAIN [ARG ...] OUT
     Draw a structure or the values of a domain into a PNG or SVG file, e.g.
     ``fest draw dbn coffee DeliverCoffee dbn.svg``. The kinds are the entries of
     :data:`DRAWINGS`; a new kind is one entry there.
 exercises export SOURCE OUT
-    Write the student copies of the notebooks (:func:`fest.classroom.export`).
+    Write the student copies of the notebooks (:func:`fest.teaching.classroom.export`).
 exercises check PATH ...
-    Run student notebooks and print a score per exercise (:func:`fest.classroom.check_notebook`);
+    Run student notebooks and print a score per exercise
+    (:func:`fest.teaching.classroom.check_notebook`);
     exit 0 when every exercise is correct, 1 otherwise.
 
 Usage errors found after parsing (a kind that cannot draw a domain, an unknown action) raise
@@ -46,10 +47,10 @@ import numpy as np
 import pandas as pd
 
 import fest
-from fest.agents import METHODS
 from fest.domains import DOMAINS
-from fest.dp import value_iteration
 from fest.errors import FestError
+from fest.learning.agents import METHODS
+from fest.models.dp import value_iteration
 from fest.settings import READINGS
 
 __all__ = ["DRAWINGS", "FIGURE_FORMATS", "REPRODUCE_DOMAINS", "Drawing", "UsageError", "argument",
@@ -119,7 +120,7 @@ def subcommand(name: str, help: str, *arguments: _Argument
 
 
 def module_subcommand(name: str, help: str, module: str) -> None:
-    """Register the subcommand ``name`` of module ``module`` (e.g. ``"fest.bench"``).
+    """Register the subcommand ``name`` of module ``module`` (e.g. ``"fest.commands.bench"``).
 
     The module is imported when the parser is built; its ``add_arguments(parser)`` declares
     the options and its ``main(args)`` runs the command and returns the exit code.
@@ -302,8 +303,8 @@ def write_summary(table: pd.DataFrame, out: Path) -> list[Path]:
 
 
 module_subcommand("reproduce", "the Chapter 4 experiments, their figures and claims, after "
-                  "each domain solved exactly", "fest.reproduce")
-module_subcommand("bench", "speed and size ratios measured side by side", "fest.bench")
+                  "each domain solved exactly", "fest.commands.reproduce")
+module_subcommand("bench", "speed and size ratios measured side by side", "fest.commands.bench")
 
 
 #: Columns of the per-episode means printed by ``fest run``.
@@ -311,7 +312,7 @@ RUN_SUMMARY = ("steps", "reward", "reward_per_step", "tree_size")
 
 
 @subcommand(
-    "run", "one experiment: runs x episodes of a method on a domain (fest.experiments.run)",
+    "run", "one experiment: runs x episodes of a method on a domain (fest.experiments.runs.run)",
     argument("domain", choices=list(DOMAINS), metavar="DOMAIN",
              help=f"one of {', '.join(DOMAINS)}"),
     argument("method", choices=list(METHODS), metavar="METHOD",
@@ -328,7 +329,7 @@ RUN_SUMMARY = ("steps", "reward", "reward_per_step", "tree_size")
              "and episode) to this CSV file"),
 )
 def _run(args: argparse.Namespace) -> int:
-    from fest.experiments import run
+    from fest.experiments.runs import run
 
     settings = READINGS[args.reading]
     if args.max_steps is not None:
@@ -353,7 +354,7 @@ def _run(args: argparse.Namespace) -> int:
     argument("out", type=Path, help="folder for the student copies (created)"),
 )
 def _exercises_export(args: argparse.Namespace) -> int:
-    from fest import classroom
+    from fest.teaching import classroom
 
     for path in classroom.export(args.source, args.out):
         print(f"wrote {path}")
@@ -368,7 +369,7 @@ def _exercises_export(args: argparse.Namespace) -> int:
              help="seconds a cell may run (default: 120)"),
 )
 def _exercises_check(args: argparse.Namespace) -> int:
-    from fest import classroom
+    from fest.teaching import classroom
 
     results = []
     for source in args.notebooks:
@@ -409,7 +410,7 @@ def _actions(env: Any) -> Sequence[str]:
 
 def _draw_values(env: Any, ax: Any) -> None:
     solution = value_iteration(env.to_mdp(), theta=THETA)
-    fest.plotting.plot_grid_values(env, solution.values, solution.policy, ax=ax)
+    fest.teaching.plotting.plot_grid_values(env, solution.values, solution.policy, ax=ax)
     ax.set_title(f"{env.name}: V* and greedy policy (value iteration)")
 
 
@@ -418,7 +419,8 @@ def _draw_cpt(env: Any, ax: Any, action: str, variable: str) -> None:
     if variable not in cpts:
         raise UsageError(f"variable {variable!r} has no CPT under {action!r} (it keeps its "
                          f"value); variables with one: {', '.join(cpts)}")
-    fest.plotting.draw_tree(cpts[variable], ax=ax, title=f"CPT of {variable}' under {action}")
+    fest.teaching.plotting.draw_tree(cpts[variable], ax=ax,
+                                     title=f"CPT of {variable}' under {action}")
 
 
 def _variables(env: Any) -> Sequence[str]:
@@ -428,15 +430,15 @@ def _variables(env: Any) -> Sequence[str]:
 #: The kinds of ``fest draw``; a new kind is one entry.
 DRAWINGS: dict[str, Drawing] = {
     "mdp": Drawing("the enumerated MDP as a graph (Fig. 2.1)",
-                   lambda env, ax: fest.plotting.draw_mdp(env.to_mdp(), ax=ax),
+                   lambda env, ax: fest.teaching.plotting.draw_mdp(env.to_mdp(), ax=ax),
                    domains=("example",), figsize=(7, 6)),
     "dbn": Drawing("the DBN of one action (Sec. 2.4.1)",
-                   lambda env, ax, action: fest.plotting.draw_dbn(env.fmdp, action, ax=ax),
+                   lambda env, ax, action: fest.teaching.plotting.draw_dbn(env.fmdp, action, ax=ax),
                    params=(("action", _actions),), figsize=(5, 5)),
     "cpt": Drawing("the CPT tree of a variable under an action (Fig. 4.1)", _draw_cpt,
                    params=(("action", _actions), ("variable", _variables))),
     "reward": Drawing("the reward tree of an action",
-                      lambda env, ax, action: fest.plotting.draw_tree(
+                      lambda env, ax, action: fest.teaching.plotting.draw_tree(
                           env.fmdp.rewards[env.actions.index(action)], ax=ax,
                           title=f"reward tree of {action}"),
                       params=(("action", _actions),)),

@@ -1,8 +1,10 @@
 """Save and load learned structures as versioned JSON (plain data, no pickle).
 
-Supported: :class:`~fest.qlearning.QTable`, :class:`~fest.qlearning.QLearning` (settings, Q
-and eligibility traces), :class:`~fest.est.ExtendedSequenceTree` and
-:class:`~fest.factored_est.FactoredEST`, both decays (eager and lazy) and both F-EST modes.
+Supported: :class:`~fest.learning.qlearning.QTable`, :class:`~fest.learning.qlearning.QLearning`
+(settings, Q
+and eligibility traces), :class:`~fest.structures.est.ExtendedSequenceTree` and
+:class:`~fest.structures.factored_est.FactoredEST`, both decays (eager and lazy) and both F-EST
+modes.
 Every file is one JSON object ``{"format": "fest.<kind>", "version": 1, ...}``; the
 structure's Settings are stored and restored. Sizes are not stored: they are recomputed.
 
@@ -35,15 +37,15 @@ from typing import Any
 
 import numpy as np
 
-from fest.decay import LazyDecay
-from fest.decision_tree import InitialStateTree, StoredValue
-from fest.diff_graph import DifferenceGraph, GraphNode
 from fest.errors import FestError, ResultsError
-from fest.est import ExtendedSequenceTree
-from fest.factored import Variable
-from fest.factored_est import FactoredEST
-from fest.qlearning import QLearning, QTable
+from fest.learning.qlearning import QLearning, QTable
+from fest.models.factored import Variable
 from fest.settings import Settings
+from fest.structures.decay import LazyDecay
+from fest.structures.diff_graph import DifferenceGraph, GraphNode
+from fest.structures.est import ExtendedSequenceTree
+from fest.structures.factored_est import FactoredEST
+from fest.structures.initial_tree import InitialStateTree, StoredValue
 
 __all__ = ["KINDS", "VERSION", "SerializeError", "from_dict", "load", "save", "to_dict"]
 
@@ -103,7 +105,7 @@ def save(obj: QTable | QLearning | ExtendedSequenceTree | FactoredEST,
     Examples
     --------
     >>> import tempfile
-    >>> from fest.history import History
+    >>> from fest.structures.history import History
     >>> est = ExtendedSequenceTree(Settings(gamma=0.5))
     >>> est.add_history(History([(0,), (1,), (2,)], [1, 0], [0.0, 4.0]))
     >>> with tempfile.TemporaryDirectory() as folder:
@@ -127,7 +129,7 @@ def _state(state: Sequence[int]) -> list[int]:
 
 
 def _decayed(item: Any, name: str, lazy: bool) -> list[Any]:
-    """``[value]`` (eager) or ``[raw value, stamp]`` (lazy: fest.decay's slots)."""
+    """``[value]`` (eager) or ``[raw value, stamp]`` (lazy: fest.structures.decay's slots)."""
     return [item._value, item._stamp] if lazy else [getattr(item, name)]
 
 
@@ -328,12 +330,12 @@ def _read_qtable(data: Data) -> QTable:
 
 
 def _read_qlearning(data: Data) -> QLearning:
-    Q = from_dict(_field(data, "Q", dict, "fest.qlearning"), kind="qtable")
-    learner = QLearning(Q.n_actions, _read_settings(data, "fest.qlearning"))  # type: ignore
+    Q = from_dict(_field(data, "Q", dict, "fest.learning.qlearning"), kind="qtable")
+    learner = QLearning(Q.n_actions, _read_settings(data, "fest.learning.qlearning"))  # type: ignore
     learner.Q = Q  # type: ignore[assignment]
-    for k, row in enumerate(_field(data, "traces", list, "fest.qlearning")):
+    for k, row in enumerate(_field(data, "traces", list, "fest.learning.qlearning")):
         if not isinstance(row, list) or len(row) != 3:
-            raise SerializeError(f"fest.qlearning trace {k}: expected [state, action, e], "
+            raise SerializeError(f"fest.learning.qlearning trace {k}: expected [state, action, e], "
                                  f"got {row!r}")
         learner.traces[(_read_state(row[0], f"trace {k}"), int(row[1]))] = float(row[2])
     return learner
@@ -407,7 +409,7 @@ def _walk(data: Data, where: str, root: Any, attach: Callable[[Any, Data, str], 
 
 
 def _read_est(data: Data) -> ExtendedSequenceTree:
-    where = "fest.est"
+    where = "fest.structures.est"
     est = ExtendedSequenceTree(_read_settings(data, where), _field(data, "decay", str, where))
     values = _Values(est, data, where)
 
@@ -439,7 +441,7 @@ def _number(value: Any, where: str) -> float:
 
 
 def _read_fest(data: Data) -> FactoredEST:
-    where = "fest.factored_est"
+    where = "fest.structures.factored_est"
     variables = _field(data, "variables", (list, type(None)), where)
     if variables is not None:
         variables = [Variable(_field(v, "name", str, f"{where} variable"),

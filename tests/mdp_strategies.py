@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import strategies as st
 
-from fest.mdp import MDP
+from fest.models.mdp import MDP
 
 
 def random_mdp(rng: np.random.Generator, n_states: int, n_actions: int, gamma: float,

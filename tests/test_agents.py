@@ -1,20 +1,18 @@
-"""Tests of fest.agents (the Alg. 4 / 13 loop) and fest.experiments.run."""
+"""Tests of fest.learning.agents (the Alg. 4 / 13 loop) and fest.experiments.runs.run."""
 
 from __future__ import annotations
-
-import sys
 
 import numpy as np
 import pandas as pd
 import pytest
 
-from fest.agents import Learner, make_learner, make_structure
 from fest.errors import InvalidSettingsError, UnknownNameError
-from fest.est import ExtendedSequenceTree, update_tree
-from fest.experiments import COLUMNS, TIMING_COLUMNS, run
-from fest.history import History
-from fest.qlearning import QLearning
+from fest.experiments.runs import COLUMNS, TIMING_COLUMNS, run
+from fest.learning.agents import Learner, make_learner, make_structure
+from fest.learning.qlearning import QLearning
 from fest.settings import Settings
+from fest.structures.est import ExtendedSequenceTree, update_tree
+from fest.structures.history import History
 
 
 class Corridor:
@@ -145,15 +143,12 @@ def test_est_learner_adds_the_episode_to_the_tree():
     assert est.paths() == reference.paths()
 
 
-def test_make_structure_registry(monkeypatch):
+def test_make_structure_registry():
     s = Settings()
     assert make_structure("q", s, Corridor()) is None
     assert isinstance(make_structure("est", s, Corridor()), ExtendedSequenceTree)
     with pytest.raises(UnknownNameError, match="'sarsa'"):
         make_structure("sarsa", s, Corridor())
-    monkeypatch.setitem(sys.modules, "fest.factored_est", None)  # not installed
-    with pytest.raises(UnknownNameError, match=r"fest\.factored_est"):
-        make_structure("fest", s, Corridor())
     with pytest.raises(InvalidSettingsError):
         Learner(Corridor(), s, None, rng=0)
 
@@ -182,7 +177,7 @@ def test_run_same_seed_same_numbers(method):
 def test_run_learner_matches_experiment_row():
     """run() is a thin loop: the first row equals one episode of a learner made by hand."""
     import fest
-    from fest.experiments import run_seed_sequence
+    from fest.experiments.runs import run_seed_sequence
 
     s = Settings(max_steps=2000)
     env_seq, agent_seq = run_seed_sequence(5, "taxi", "est", 0).spawn(2)

@@ -22,16 +22,20 @@ import numpy as np
 import pytest
 
 import fest
-from fest import classroom, errors, experiments, plotting, policies, results
+from fest import errors
 from fest.cli import UsageError, draw, main
-from fest.dp import policy_evaluation, policy_iteration, value_iteration
-from fest.est import ExtendedSequenceTree, update_tree
-from fest.factored_est import FactoredEST
-from fest.history import History, history_diff, probable_histories, state_diff
-from fest.mdp import MDP
-from fest.qlearning import QLearning
+from fest.experiments import results
+from fest.experiments import runs as experiments
+from fest.learning import policies
+from fest.learning.qlearning import QLearning
+from fest.models.dp import policy_evaluation, policy_iteration, value_iteration
+from fest.models.mdp import MDP
 from fest.settings import Settings
-from fest.widgets import draw_episode_frame, play_actions, plot_settings_run
+from fest.structures.est import ExtendedSequenceTree, update_tree
+from fest.structures.factored_est import FactoredEST
+from fest.structures.history import History, history_diff, probable_histories, state_diff
+from fest.teaching import classroom, plotting
+from fest.teaching.widgets import draw_episode_frame, play_actions, plot_settings_run
 
 FEST_DIR = Path(fest.__file__).resolve().parent
 H = History([(0, 0), (1, 0)], [0], [1.0])

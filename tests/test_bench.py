@@ -1,4 +1,4 @@
-"""`fest bench` (fest/bench.py): the quick run's schema and numbers, and the ratio logic.
+"""`fest bench` (fest/commands/bench.py): the quick run's schema and numbers, and the ratio logic.
 
 No test asserts a speed: timings are either from a fake clock (exact) or compared as a ratio of
 two workloads with a known relative cost, with a tolerant bound.
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import fest
-from fest import bench
+from fest.commands import bench
 from fest.errors import InvalidSettingsError
 
 #: Ratio fields that may be None, and when (the module docstring says so).
@@ -187,7 +187,7 @@ def test_loosest_parameter_matches_a_linear_scan():
 
 def test_vi_mdp_is_solved_alike_by_both_libraries():
     mdptoolbox = pytest.importorskip("mdptoolbox.mdp")
-    from fest.dp import policy_iteration
+    from fest.models.dp import policy_iteration
 
     mdp = bench._random_sparse_mdp(40, 3, 4, 0.95, np.random.default_rng(1))
     assert mdp.terminal.tolist() == [False] * 39 + [True]
@@ -278,8 +278,8 @@ def test_policy_episodes_terminate_within_the_cap():
 
 
 def test_grow_reaches_the_target_size():
-    from fest.est import ExtendedSequenceTree
     from fest.settings import Settings
+    from fest.structures.est import ExtendedSequenceTree
 
     env = fest.make("taxi")
     est = ExtendedSequenceTree(Settings())
@@ -325,8 +325,8 @@ def test_arguments_and_validation(tmp_path):
 
 
 def test_growth_matches_an_independent_replay():
-    from fest.est import ExtendedSequenceTree, update_tree
     from fest.settings import Settings
+    from fest.structures.est import ExtendedSequenceTree, update_tree
 
     config = bench.Config.quick()
     row = bench.figure_size_distractors(

@@ -1,4 +1,5 @@
-"""Student copies and scores (``fest.classroom``), on the committed notebooks and on small ones.
+"""Student copies and scores (``fest.teaching.classroom``), on the committed notebooks and on small
+ones.
 
 The committed notebooks are the reference: every exercise of a teacher's copy must be scored
 correct, and every exercise of its student copy must stop at the stub (NotImplementedError).
@@ -16,9 +17,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from fest import classroom
-from fest.classroom import InvalidNotebookError, check_notebook, export, student_source
 from fest.cli import main
+from fest.teaching import classroom
+from fest.teaching.classroom import InvalidNotebookError, check_notebook, export, student_source
 
 NOTEBOOK_DIR = Path(__file__).resolve().parents[1] / "notebooks"
 NOTEBOOKS = sorted(NOTEBOOK_DIR.glob("*.ipynb"))
@@ -189,7 +190,7 @@ def _scoring_notebook(folder: Path) -> Path:
     slow = cell("open('slow-ran', 'w').close()", metadata={"tags": ["slow"]})
     return _write(folder, "scoring.ipynb", [
         nbformat.v4.new_markdown_cell("# scoring"),
-        cell("from fest.exercises import Verdict\n"
+        cell("from fest.teaching.exercises import Verdict\n"
              "def check_two(x):\n    return Verdict('two', x == 2, f'got {x}', 'add one more')"),
         slow,
         cell("check_two(2)"),                                  # 3: correct
@@ -219,7 +220,7 @@ def test_check_scores_each_kind_of_outcome(tmp_path: Path) -> None:
 
 def test_cli_export_and_check(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     teacher = _write(tmp_path / "teacher", "t.ipynb", [
-        nbformat.v4.new_code_cell("from fest.exercises import Verdict\n"
+        nbformat.v4.new_code_cell("from fest.teaching.exercises import Verdict\n"
                                   "def check_one(x):\n    return Verdict('one', x == 1, 'ok')"),
         nbformat.v4.new_code_cell(f"{BEGIN}\nx = 1\n{END}\ncheck_one(x)")])
     assert main(["exercises", "export", str(teacher.parent), str(tmp_path / "student")]) == 0

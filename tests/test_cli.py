@@ -1,10 +1,10 @@
 """The ``fest`` command: usage errors, ``reproduce``, ``run``, ``bench`` and ``draw``.
 
 ``reproduce``'s value-iteration summary is checked against the library called directly
-(``fest.dp.value_iteration``) and against a brute-force value iteration written here from the
+(``fest.models.dp.value_iteration``) and against a brute-force value iteration written here from the
 Bellman optimality equation, with the start value averaged over ``env.initial_distribution()``
-by hand; its learning part (``fest.reproduce.reproduce``, tested in test_reproduce.py) is
-replaced by a recorder here. ``run`` is checked against ``fest.experiments.run`` called
+by hand; its learning part (``fest.commands.reproduce.reproduce``, tested in test_reproduce.py) is
+replaced by a recorder here. ``run`` is checked against ``fest.experiments.runs.run`` called
 directly, and in two processes with different hash seeds. ``draw`` writes real PNG (magic
 bytes, IHDR) and SVG (XML root) files whose text labels come from the domain's model.
 """
@@ -22,10 +22,10 @@ import pytest
 
 import fest
 import fest.errors
-from fest import bench, reproduce
 from fest.cli import REPRODUCE_DOMAINS, main
-from fest.dp import value_iteration
-from fest.experiments import TIMING_COLUMNS, run
+from fest.commands import bench, reproduce
+from fest.experiments.runs import TIMING_COLUMNS, run
+from fest.models.dp import value_iteration
 from fest.settings import READINGS
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -1,4 +1,5 @@
-"""Tests of fest.decision_tree: the initial-state tree of Sec. 3.1 against a brute-force trie."""
+"""Tests of fest.structures.initial_tree: the initial-state tree of Sec. 3.1 against a brute-force
+trie."""
 
 from __future__ import annotations
 
@@ -6,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fest.decision_tree import InitialStateTree, Leaf, StoredValue
 from fest.errors import InvalidSettingsError, InvalidStateError
+from fest.structures.initial_tree import InitialStateTree, Leaf, StoredValue
 
 
 def n_prefixes(states) -> int:

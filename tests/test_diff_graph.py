@@ -1,4 +1,4 @@
-"""Tests of fest.diff_graph: Alg. 9 (with the i < k erratum), containment, Alg. 10."""
+"""Tests of fest.structures.diff_graph: Alg. 9 (with the i < k erratum), containment, Alg. 10."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fest.diff_graph import EMPTY, DifferenceGraph
 from fest.errors import InvalidSettingsError, InvalidStateError
+from fest.structures.diff_graph import EMPTY, DifferenceGraph
 
 # Taxi value indices (fest/domains/taxi.py): Dest, Pass = 0, 1 with G = 1, T = 4; x = 2.
 DEST_G, PASS_T, X4, X5 = (0, 1), (1, 4), (2, 3), (2, 4)

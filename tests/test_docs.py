@@ -188,7 +188,7 @@ def test_missing_docstrings_finds_undocumented_names(tmp_path, monkeypatch):
 
 def test_api_reference_renders_sections_as_written():
     text = tool.render()
-    section = text[text.index("### `fest.dp.value_iteration`"):]
+    section = text[text.index("### `fest.models.dp.value_iteration`"):]
     section = section[:section.index("\n### ", 1)]
     assert "theta: float = 1e-8" in section and "max_iterations: int = 100_000" in section
     assert "**Parameters**" in section and "- `theta` : float" in section

@@ -9,8 +9,8 @@ from scipy.stats import chi2, chisquare
 
 import fest
 from fest.domains.taxi import LANDMARKS, loc_to_xy, xy_to_loc
-from fest.dp import value_iteration
 from fest.errors import InvalidActionError, InvalidModelError, InvalidStateError, UnknownNameError
+from fest.models.dp import value_iteration
 
 #: Bonferroni: at most this many chi-square tests over the whole module, so that the chance
 #: of any false alarm is <= 1e-3.

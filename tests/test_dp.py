@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 
-from fest.dp import greedy_policy, policy_evaluation, policy_iteration, value_iteration
 from fest.errors import InvalidMDPError
-from fest.mdp import MDP
+from fest.models.dp import greedy_policy, policy_evaluation, policy_iteration, value_iteration
+from fest.models.mdp import MDP
 from tests.mdp_strategies import mdps
 
 
@@ -121,7 +121,7 @@ def test_bad_policies_and_inputs():
         policy_evaluation(m, np.array([0, 2]))
     with pytest.raises(InvalidMDPError, match="evaluation"):
         policy_iteration(m, evaluation="fast")
-    with pytest.raises(InvalidMDPError, match=r"expected a fest\.mdp\.MDP"):
+    with pytest.raises(InvalidMDPError, match=r"expected a fest\.models\.mdp\.MDP"):
         value_iteration("not an mdp")
 
 

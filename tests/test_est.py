@@ -1,4 +1,4 @@
-"""Tests of fest.est against a naive dict-of-paths model of Sec. 2.3.1 / Alg. 5."""
+"""Tests of fest.structures.est against a naive dict-of-paths model of Sec. 2.3.1 / Alg. 5."""
 
 from __future__ import annotations
 
@@ -7,9 +7,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fest.errors import InvalidActionError, InvalidHistoryError
-from fest.est import ExtendedSequenceTree, update_tree
-from fest.history import History, probable_histories
 from fest.settings import Settings
+from fest.structures.est import ExtendedSequenceTree, update_tree
+from fest.structures.history import History, probable_histories
 
 
 class NaiveEST:

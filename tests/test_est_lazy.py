@@ -19,11 +19,11 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import fest
-from fest.agents import Learner
 from fest.errors import InvalidSettingsError
-from fest.est import ExtendedSequenceTree, update_tree
-from fest.history import History, probable_histories
+from fest.learning.agents import Learner
 from fest.settings import READINGS, Settings
+from fest.structures.est import ExtendedSequenceTree, update_tree
+from fest.structures.history import History, probable_histories
 
 ALL_STATES = [(x, y) for x in range(3) for y in range(2)]
 REL = 1e-12

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from fest import exercises as ex
-from fest.mdp import MDP
+from fest.models.mdp import MDP
+from fest.teaching import exercises as ex
 
 
 @pytest.fixture
@@ -85,7 +85,7 @@ def test_state_count():
 
 def test_optimal_start_value():
     import fest
-    from fest.dp import value_iteration
+    from fest.models.dp import value_iteration
 
     env = fest.make("coffee")  # a random start: the expectation over both rain values
     V = value_iteration(env.to_mdp(), theta=1e-10).values

@@ -4,11 +4,11 @@ fails with the hint for that mistake. References are worked by hand here."""
 import pytest
 
 import fest
-from fest import exercises as ex
 from fest.errors import InvalidSettingsError
-from fest.factored_est import FactoredEST
-from fest.history import History, history_diff
 from fest.settings import Settings
+from fest.structures.factored_est import FactoredEST
+from fest.structures.history import History, history_diff
+from fest.teaching import exercises as ex
 
 TAXI = fest.make("taxi").variables
 # <B,B,4,1> pickup <G,T,4,1>

@@ -1,10 +1,10 @@
 """The HEXQ exercise checks (notebook 08): a right answer passes, a wrong one fails with the
 hint for that mistake. References are worked by hand here."""
 
-from fest import exercises as ex
 from fest.domains.taxi import TaxiLocEnv
-from fest.factored import Variable
-from fest.hexq import Transition
+from fest.learning.hexq import Transition
+from fest.models.factored import Variable
+from fest.teaching import exercises as ex
 
 XS = [Variable("a", (0, 1)), Variable("b", (0, 1, 2)), Variable("c", (0, 1))]
 # changes: a 1, b 3, c 0 -> order b, a, c

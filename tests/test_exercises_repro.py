@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from fest import exercises as ex
+from fest.teaching import exercises as ex
 
 
 @pytest.fixture

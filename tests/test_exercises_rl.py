@@ -3,9 +3,9 @@ a wrong one fails with the hint for that mistake."""
 
 import math
 
-from fest import exercises as ex
-from fest.history import History
 from fest.settings import Settings
+from fest.structures.history import History
+from fest.teaching import exercises as ex
 
 
 def test_q_update():

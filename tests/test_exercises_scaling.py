@@ -4,10 +4,10 @@ the hint for that mistake. References are computed here independently of the che
 import math
 
 import fest
-from fest import exercises as ex
-from fest.est import ExtendedSequenceTree
-from fest.history import History
 from fest.settings import Settings
+from fest.structures.est import ExtendedSequenceTree
+from fest.structures.history import History
+from fest.teaching import exercises as ex
 
 
 def _least_squares_slope(xs, ys):

@@ -1,4 +1,5 @@
-"""Tests of fest.experiments (run_one, factories, sweep) and fest.results (run files)."""
+"""Tests of fest.experiments.runs (run_one, factories, sweep) and fest.experiments.results (run
+files)."""
 
 from __future__ import annotations
 
@@ -15,10 +16,11 @@ import pandas as pd
 import pytest
 
 import fest
-from fest import experiments, results
-from fest.agents import make_env, make_learner
 from fest.errors import InvalidSettingsError, ResultsError, UnknownNameError
-from fest.experiments import (
+from fest.experiments import results
+from fest.experiments import runs as experiments
+from fest.experiments.results import load_results, read_run, run_path, write_run
+from fest.experiments.runs import (
     TIMING_COLUMNS,
     Job,
     ResultsFileWarning,
@@ -27,7 +29,7 @@ from fest.experiments import (
     run_one,
     sweep,
 )
-from fest.results import load_results, read_run, run_path, write_run
+from fest.learning.agents import make_env, make_learner
 from fest.settings import READINGS, Settings
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -241,7 +243,7 @@ def test_job_and_sweep_validation(tmp_path):
 
 def test_progress_bar_has_an_eta_and_is_quiet_under_tqdm_disable(tmp_path):
     code = ("import sys\nfrom concurrent.futures import ThreadPoolExecutor\n"
-            "from fest.experiments import Job, sweep\n"
+            "from fest.experiments.runs import Job, sweep\n"
             "sweep([Job('example', 'q', runs=2, episodes=2)], executor=ThreadPoolExecutor(1), "
             f"out={str(tmp_path)!r} + '/' + sys.argv[1])\n")
 

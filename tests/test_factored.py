@@ -1,4 +1,4 @@
-"""Tests of fest.factored: variables, decision trees, DBNs and the factored MDP."""
+"""Tests of fest.models.factored: variables, decision trees, DBNs and the factored MDP."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from fest.errors import (
     StateSpaceTooLargeError,
     UnknownNameError,
 )
-from fest.factored import ActionDBN, FactoredMDP, Tree, Variable
+from fest.models.factored import ActionDBN, FactoredMDP, Tree, Variable
 
 A = Variable("A", (0, 1))
 B = Variable("B", (0, 1))

@@ -1,4 +1,5 @@
-"""Tests of fest.factored_est against a naive flat reference model, the thesis figures and
+"""Tests of fest.structures.factored_est against a naive flat reference model, the thesis figures
+and
 the errata.
 
 The reference keeps explicit factored histories in flat dicts keyed by action prefix:
@@ -22,9 +23,9 @@ from fest.errors import (
     InvalidSettingsError,
     InvalidStateError,
 )
-from fest.factored_est import FactoredEST, conflation_share
-from fest.history import History
 from fest.settings import Settings
+from fest.structures.factored_est import FactoredEST, conflation_share
+from fest.structures.history import History
 
 EMPTY = ()
 

@@ -1,4 +1,4 @@
-"""Lazy decay (fest.decay, FactoredEST(decay="lazy")) against the eager reference.
+"""Lazy decay (fest.structures.decay, FactoredEST(decay="lazy")) against the eager reference.
 
 DESIGN.md: a lazy implementation "must give the same structure and the same numbers as the
 eager one, and a test must show that". Random add/update sequences are replayed on both and
@@ -17,12 +17,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import fest
-from fest.agents import make_learner
-from fest.decay import DecayedValue, LazyDecay
 from fest.errors import InvalidSettingsError
-from fest.factored_est import FactoredEST
-from fest.history import History, probable_histories
+from fest.learning.agents import make_learner
 from fest.settings import READINGS, Settings
+from fest.structures.decay import DecayedValue, LazyDecay
+from fest.structures.factored_est import FactoredEST
+from fest.structures.history import History, probable_histories
 
 N_VARS, N_VALUES, N_ACTIONS = 3, 3, 3
 ALL_STATES = [(a, b, c) for a in range(N_VALUES) for b in range(N_VALUES)

@@ -1,4 +1,4 @@
-"""Tests of fest.figures: the bootstrap band, smoothing, and the Chapter 4 figures."""
+"""Tests of fest.teaching.figures: the bootstrap band, smoothing, and the Chapter 4 figures."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from fest.errors import InvalidSettingsError, UnknownNameError
-from fest.figures import (
+from fest.teaching.figures import (
     BAND_LABEL,
     FIGURES,
     bootstrap_band,

@@ -1,4 +1,5 @@
-"""fest.gym: fest domains as gymnasium.Env, and Gymnasium toy-text models as fest domains."""
+"""fest.domains.gym: fest domains as gymnasium.Env, and Gymnasium toy-text models as fest
+domains."""
 
 from __future__ import annotations
 
@@ -9,9 +10,9 @@ import numpy as np
 import pytest
 
 import fest
-from fest.agents import make_learner
+from fest.domains.gym import TAXI_V4_ACTIONS, TAXI_V4_FACTORS, as_gymnasium, from_gymnasium
 from fest.errors import InvalidModelError
-from fest.gym import TAXI_V4_ACTIONS, TAXI_V4_FACTORS, as_gymnasium, from_gymnasium
+from fest.learning.agents import make_learner
 from fest.settings import Settings
 
 gym = pytest.importorskip("gymnasium", reason="gymnasium is not installed")

@@ -1,4 +1,5 @@
-"""Tests of fest.hexq (HEXQ, thesis Sec. 2.4.2.1 / Alg. 6, Hengst 2002) on taxi-loc and taxi."""
+"""Tests of fest.learning.hexq (HEXQ, thesis Sec. 2.4.2.1 / Alg. 6, Hengst 2002) on taxi-loc and
+taxi."""
 
 from __future__ import annotations
 
@@ -11,11 +12,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import fest
-from fest import agents, experiments
 from fest.domains.taxi import LANDMARKS, TaxiLocEnv, xy_to_loc
-from fest.dp import value_iteration
 from fest.errors import InvalidSettingsError
-from fest.hexq import HEXQ, Exit, HEXQError, Transition, variable_order
+from fest.experiments import runs as experiments
+from fest.learning import agents
+from fest.learning.hexq import HEXQ, Exit, HEXQError, Transition, variable_order
+from fest.models.dp import value_iteration
 from fest.settings import Settings
 
 PICKUP, PUTDOWN = 4, 5

@@ -1,4 +1,5 @@
-"""Tests of fest.history: History, Alg. 11 against brute force, Alg. 8 and its inverse."""
+"""Tests of fest.structures.history: History, Alg. 11 against brute force, Alg. 8 and its
+inverse."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fest.errors import InvalidHistoryError
-from fest.history import (
+from fest.structures.history import (
     FactoredHistory,
     History,
     apply_diff,

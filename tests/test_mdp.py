@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from fest.errors import InvalidMDPError
-from fest.mdp import MDP
+from fest.models.mdp import MDP
 
 
 def _chain() -> tuple[np.ndarray, np.ndarray]:

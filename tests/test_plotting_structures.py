@@ -8,13 +8,13 @@ import matplotlib.pyplot as plt
 import pytest
 
 import fest
-from fest import plotting
-from fest.decision_tree import InitialStateTree
-from fest.diff_graph import DifferenceGraph
-from fest.est import ExtendedSequenceTree
-from fest.factored_est import FactoredEST
-from fest.history import History
 from fest.settings import Settings
+from fest.structures.diff_graph import DifferenceGraph
+from fest.structures.est import ExtendedSequenceTree
+from fest.structures.factored_est import FactoredEST
+from fest.structures.history import History
+from fest.structures.initial_tree import InitialStateTree
+from fest.teaching import plotting
 
 TAXI = fest.make("taxi").variables  # Dest (R, G, B, Y), Pass (R, G, B, Y, T), x, y in 1..5
 

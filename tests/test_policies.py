@@ -1,4 +1,5 @@
-"""Tests of fest.policies: distributions against their definitions (exact or chi-square)."""
+"""Tests of fest.learning.policies: distributions against their definitions (exact or
+chi-square)."""
 
 from __future__ import annotations
 
@@ -9,8 +10,8 @@ from hypothesis import strategies as st
 from scipy.stats import chisquare
 
 from fest.errors import InvalidSettingsError
-from fest.policies import _factored_epsilon_greedy as unchecked_factored_epsilon_greedy
-from fest.policies import (
+from fest.learning.policies import _factored_epsilon_greedy as unchecked_factored_epsilon_greedy
+from fest.learning.policies import (
     boltzmann,
     boltzmann_probabilities,
     epsilon_greedy,

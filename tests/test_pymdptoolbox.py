@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from fest.dp import policy_evaluation, policy_iteration, value_iteration
+from fest.models.dp import policy_evaluation, policy_iteration, value_iteration
 from tests.mdp_strategies import random_mdp
 
 mdptoolbox = pytest.importorskip("mdptoolbox.mdp", reason="pymdptoolbox (extra 'compare') missing")

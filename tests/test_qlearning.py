@@ -1,4 +1,4 @@
-"""Tests of fest.qlearning: Alg. 3 by hand, Watkins Q(lambda) against a dense reference,
+"""Tests of fest.learning.qlearning: Alg. 3 by hand, Watkins Q(lambda) against a dense reference,
 and convergence to the value-iteration Q* on the Fig. 2.1 MDP and on room."""
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import fest
-from fest.dp import value_iteration
 from fest.errors import InvalidActionError, InvalidHistoryError
-from fest.qlearning import QLearning, QTable
+from fest.learning.qlearning import QLearning, QTable
+from fest.models.dp import value_iteration
 from fest.settings import Settings
 
 

@@ -1,4 +1,4 @@
-"""Tests of fest.reproduce: claim rules on tables with known answers, intervals, plans, and
+"""Tests of fest.commands.reproduce: claim rules on tables with known answers, intervals, plans, and
 the separation of quick and full output."""
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from fest import reproduce as R
+from fest.commands import reproduce as R
 from fest.errors import InvalidSettingsError, ResultsError
 
 RUNS, EPISODES = 8, 20

@@ -15,14 +15,14 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import fest
-from fest.agents import Learner, make_learner
 from fest.errors import ResultsError
-from fest.est import ExtendedSequenceTree
-from fest.factored_est import FactoredEST
-from fest.history import History, probable_histories
-from fest.qlearning import QLearning, QTable
+from fest.learning.agents import Learner, make_learner
+from fest.learning.qlearning import QLearning, QTable
 from fest.serialize import SerializeError, from_dict, load, save, to_dict
 from fest.settings import READINGS, Settings
+from fest.structures.est import ExtendedSequenceTree
+from fest.structures.factored_est import FactoredEST
+from fest.structures.history import History, probable_histories
 from tests import test_est_lazy as est_lazy
 from tests import test_factored_est_lazy as fest_lazy
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 import fest
-from fest.dp import value_iteration
 from fest.errors import InvalidModelError
-from fest.factored import read_spudd
+from fest.models.dp import value_iteration
+from fest.models.spudd import read_spudd
 
 
 def coffee_spudd(move_success: float, deliver_success: float, gamma: float) -> str:

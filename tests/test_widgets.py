@@ -5,10 +5,10 @@ import pytest
 
 import fest
 from fest.errors import InvalidSettingsError
-from fest.factored_est import FactoredEST
-from fest.history import History
 from fest.settings import Settings
-from fest.widgets import InsertionExplorer, build_insertions, draw_insertions
+from fest.structures.factored_est import FactoredEST
+from fest.structures.history import History
+from fest.teaching.widgets import InsertionExplorer, build_insertions, draw_insertions
 
 # <B,B,3,3> east {x:4}; <B,B,3,5> east {x:4} south; <R,R,4,4> pickup (illegal: nothing changes)
 HISTORIES = [

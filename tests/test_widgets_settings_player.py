@@ -1,7 +1,7 @@
 """The settings explorer and the episode player: pure drawing functions, widgets without kernel.
 
 References are independent of the drawing code: the learning curve is recomputed here from
-``fest.experiments.run``; the taxi walls and landmarks are those of Dietterich's map as the
+``fest.experiments.runs.run``; the taxi walls and landmarks are those of Dietterich's map as the
 thesis places them ((1,1) bottom left, walls between x = 2|3 at y = 4, 5, between 1|2 and 3|4
 at y = 1, 2); the room's wall cells are column 5 but the door row; table values come from
 ``env.decode``.
@@ -20,10 +20,10 @@ from fest.errors import (
     InvalidSettingsError,
     InvalidStateError,
 )
-from fest.experiments import run
-from fest.history import History
+from fest.experiments.runs import run
 from fest.settings import Settings
-from fest.widgets import (
+from fest.structures.history import History
+from fest.teaching.widgets import (
     EpisodePlayer,
     SettingsExplorer,
     draw_episode_frame,

@@ -17,8 +17,8 @@ import matplotlib.pyplot as plt
 import pandas as pd
 
 import fest
-from fest import plotting
-from fest.history import History, probable_histories
+from fest.structures.history import History, probable_histories
+from fest.teaching import plotting
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -3,7 +3,8 @@
 The recipe of NBVAL.md: nbclient with kernel ``python3``, a 120 s cell timeout, the notebook's
 folder as working directory, and the same environment as ``make test`` (PYTHONHASHSEED=0,
 TQDM_DISABLE=1, no MPLBACKEND). Afterwards the random-id widget state and per-cell execution
-timestamps are dropped and a standard kernelspec is set (``fest.classroom.clean_metadata``), so
+timestamps are dropped and a standard kernelspec is set
+(``fest.teaching.classroom.clean_metadata``), so
 that a re-run changes few lines.
 
 Usage: ``python tools/run_notebooks.py [NOTEBOOK ...]`` (default: every ``notebooks/*.ipynb``).
@@ -22,7 +23,7 @@ import nbformat
 from nbclient import NotebookClient
 from nbclient.exceptions import CellExecutionError
 
-from fest.classroom import clean_metadata
+from fest.teaching.classroom import clean_metadata
 
 NOTEBOOK_DIR = Path(__file__).resolve().parents[1] / "notebooks"
 # The kernel inherits os.environ: these must match what `make test` exports.

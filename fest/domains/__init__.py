@@ -14,12 +14,11 @@ distractors a base domain plus k irrelevant flipping bits      :class:`Distracto
 
 from __future__ import annotations
 
-import inspect
 from typing import Any
 
-from fest.domains.base import FactoredEnv
+from fest.domains.base import FactoredEnv, build
 from fest.domains.coffee import CoffeeEnv
-from fest.domains.distractors import DistractorsEnv
+from fest.domains.distractors import BASES, DistractorsEnv
 from fest.domains.example import ExampleEnv
 from fest.domains.room import RoomEnv
 from fest.domains.taxi import TaxiEnv, TaxiLocEnv
@@ -38,14 +37,7 @@ __all__ = [
 ]
 
 #: name -> environment class; ``make`` passes the options to the class.
-DOMAINS: dict[str, type[FactoredEnv]] = {
-    "example": ExampleEnv,
-    "coffee": CoffeeEnv,
-    "room": RoomEnv,
-    "taxi": TaxiEnv,
-    "taxi-loc": TaxiLocEnv,
-    "distractors": DistractorsEnv,
-}
+DOMAINS: dict[str, type[FactoredEnv]] = {**BASES, "distractors": DistractorsEnv}
 
 
 def make(name: str, **options: Any) -> FactoredEnv:
@@ -76,9 +68,4 @@ def make(name: str, **options: Any) -> FactoredEnv:
     cls = DOMAINS.get(name)
     if cls is None:
         raise UnknownNameError(f"unknown domain {name!r}; expected one of {sorted(DOMAINS)}")
-    allowed = [p for p in inspect.signature(cls).parameters]
-    for key in options:
-        if key not in allowed:
-            raise UnknownNameError(
-                f"unknown option {key!r} of domain {name!r}; expected one of {allowed}")
-    return cls(**options)
+    return build(cls, name, options)

@@ -1,4 +1,4 @@
-"""``FactoredEnv``: a Gymnasium-style environment over a :class:`~fest.factored.FactoredMDP`.
+"""``FactoredEnv``: a Gymnasium-style environment over a :class:`~fest.models.factored.FactoredMDP`.
 
 The environment only keeps the current state and the random generator; the dynamics,
 rewards and terminal states are the factored model's (``env.fmdp``), so ``env.step`` and
@@ -7,6 +7,7 @@ rewards and terminal states are the factored model's (``env.fmdp``), so ``env.st
 
 from __future__ import annotations
 
+import inspect
 import math
 import numbers
 from bisect import bisect_right
@@ -17,8 +18,8 @@ from typing import Any
 import numpy as np
 
 from fest.errors import InvalidModelError, InvalidStateError, UnknownNameError
-from fest.factored import FactoredMDP, Variable
-from fest.mdp import MDP
+from fest.models.factored import FactoredMDP, Variable
+from fest.models.mdp import MDP
 
 __all__ = ["FactoredEnv", "check_number"]
 
@@ -197,7 +198,7 @@ class FactoredEnv:
         return list(self.fmdp.initial)
 
     def to_mdp(self, **limits: int) -> MDP:
-        """The enumerated model (see :meth:`fest.factored.FactoredMDP.to_mdp`)."""
+        """The enumerated model (see :meth:`fest.models.factored.FactoredMDP.to_mdp`)."""
         return self.fmdp.to_mdp(**limits)
 
     def state_index(self, obs: Sequence[int]) -> int:
@@ -229,3 +230,19 @@ class FactoredEnv:
     def __repr__(self) -> str:
         opts = ", ".join(f"{k}={v!r}" for k, v in self.options.items())
         return f"fest.make({self.name!r}{', ' if opts else ''}{opts})"
+
+
+def build(cls: type[FactoredEnv], name: str, options: Mapping[str, Any]) -> FactoredEnv:
+    """``cls(**options)`` after checking that every option is a parameter of ``cls``.
+
+    Raises
+    ------
+    UnknownNameError
+        If an option is not one of the domain's (the message lists them).
+    """
+    allowed = list(inspect.signature(cls).parameters)
+    for key in options:
+        if key not in allowed:
+            raise UnknownNameError(
+                f"unknown option {key!r} of domain {name!r}; expected one of {allowed}")
+    return cls(**options)

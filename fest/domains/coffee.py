@@ -56,7 +56,7 @@ times 0.8 / (1 - 0.2 * 0.9). Greedy policies then depend on tie-breaking.
 from __future__ import annotations
 
 from fest.domains.base import FactoredEnv, check_number
-from fest.factored import ActionDBN, FactoredMDP, Tree, Variable
+from fest.models.factored import ActionDBN, FactoredMDP, Tree, Variable
 
 __all__ = ["CoffeeEnv"]
 

@@ -34,7 +34,7 @@ When the base part is terminal.
 ## Enumeration
 ``to_mdp()`` and ``valid_states()`` enumerate |base combinations| x 2^k states and refuse
 (``StateSpaceTooLargeError``, naming k and the size) above the limits of
-:meth:`fest.factored.FactoredMDP.to_mdp` (10^6 combinations, 1 GiB of dense arrays): taxi
+:meth:`fest.models.factored.FactoredMDP.to_mdp` (10^6 combinations, 1 GiB of dense arrays): taxi
 with k = 2 (404 states) works, k = 8 (25 856 states, 64 GB) is refused.
 ``initial_distribution()`` lists |base starts| x 2^k pairs and refuses above 10^6.
 
@@ -54,10 +54,23 @@ from typing import Any
 
 import numpy as np
 
-from fest.domains.base import FactoredEnv, check_number
+from fest.domains.base import FactoredEnv, build, check_number
+from fest.domains.coffee import CoffeeEnv
+from fest.domains.example import ExampleEnv
+from fest.domains.room import RoomEnv
+from fest.domains.taxi import TaxiEnv, TaxiLocEnv
 from fest.errors import InvalidModelError, StateSpaceTooLargeError, UnknownNameError
-from fest.factored import MAX_BYTES, MAX_STATES, ActionDBN, FactoredMDP, Tree, Variable
-from fest.mdp import MDP
+from fest.models.factored import MAX_BYTES, MAX_STATES, ActionDBN, FactoredMDP, Tree, Variable
+from fest.models.mdp import MDP
+
+#: The domains a distractors domain can be built on: name -> class.
+BASES: dict[str, type[FactoredEnv]] = {
+    "example": ExampleEnv,
+    "coffee": CoffeeEnv,
+    "room": RoomEnv,
+    "taxi": TaxiEnv,
+    "taxi-loc": TaxiLocEnv,
+}
 
 __all__ = ["DistractorsEnv", "flip_cpt"]
 
@@ -123,18 +136,16 @@ class DistractorsEnv(FactoredEnv):
 
     def __init__(self, base: str = "taxi", k: int = 8, flip: float = 0.02,
                  base_options: Mapping[str, Any] | None = None) -> None:
-        from fest.domains import DOMAINS, make  # here: fest.domains imports this module
-
-        if base == "distractors" or base not in DOMAINS:
+        if base not in BASES:
             raise UnknownNameError(f"option base={base!r} is not a base domain; expected one of "
-                                   f"{sorted(set(DOMAINS) - {'distractors'})}")
+                                   f"{sorted(BASES)}")
         if isinstance(k, bool) or not isinstance(k, numbers.Integral) or k < 0:
             raise InvalidModelError(f"option k={k!r} must be an integer >= 0")
         f = check_number("flip", flip, 0.0, 1.0)
         if base_options is not None and not isinstance(base_options, Mapping):
             raise InvalidModelError(f"option base_options={base_options!r} must be a dict of "
                                     f"options of domain {base!r}")
-        self.base_env = make(base, **dict(base_options or {}))
+        self.base_env = build(BASES[base], base, dict(base_options or {}))
         self.k, self.flip = int(k), f
         self.y_down = getattr(self.base_env, "y_down", False)  # drawings of room keep y down
         bm = self.base_env.fmdp

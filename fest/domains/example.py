@@ -42,7 +42,7 @@ V(s1) = 0.915 / 0.9595, V(s2) = 0.5 + 0.45 V(s1), V(s3) = 1 (solved by hand in
 from __future__ import annotations
 
 from fest.domains.base import FactoredEnv
-from fest.factored import ActionDBN, FactoredMDP, Tree, Variable
+from fest.models.factored import ActionDBN, FactoredMDP, Tree, Variable
 
 __all__ = ["TRANSITIONS", "ExampleEnv"]
 

@@ -60,7 +60,7 @@ from __future__ import annotations
 
 from fest.domains.base import FactoredEnv, check_number
 from fest.errors import InvalidModelError
-from fest.factored import ActionDBN, FactoredMDP, Tree, Variable
+from fest.models.factored import ActionDBN, FactoredMDP, Tree, Variable
 
 __all__ = ["MOVES", "SIZE", "RoomEnv"]
 

@@ -71,7 +71,7 @@ from typing import Any
 
 from fest.domains.base import FactoredEnv, check_number
 from fest.errors import InvalidModelError, UnknownNameError
-from fest.factored import ActionDBN, FactoredMDP, Tree, Variable
+from fest.models.factored import ActionDBN, FactoredMDP, Tree, Variable
 
 __all__ = [
     "ACTIONS",

@@ -35,7 +35,7 @@ from playwright.sync_api import Page, expect, sync_playwright
 
 ROOT = Path(__file__).resolve().parents[2]
 NOTEBOOK = ROOT / "notebooks" / "06_decision_trees_and_difference_graphs.ipynb"
-#: The description of the slider to move (``fest.widgets.InsertionExplorer``'s).
+#: The description of the slider to move (``fest.teaching.widgets.InsertionExplorer``'s).
 SLIDER_LABEL = "insertions"
 #: Seconds for the server to answer, and for each wait in the page.
 SERVER_TIMEOUT = 60

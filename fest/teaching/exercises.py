@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fest.mdp import MDP
+from fest.models.mdp import MDP
 
 __all__ = [
     "Verdict",
@@ -220,7 +220,7 @@ def check_policy_value(mdp: MDP, policy: np.ndarray, values: object) -> Verdict:
     >>> check_policy_value(m, np.array([0, 0]), [2.0, 0.0])
     [correct] policy value: V^pi solves the Bellman equation (2.1)
     """
-    from fest.dp import policy_evaluation
+    from fest.models.dp import policy_evaluation
 
     name = "policy value"
     expected = policy_evaluation(mdp, np.asarray(policy))
@@ -293,7 +293,7 @@ def check_state_diff(before: tuple, after: tuple, answer: object,
     >>> check_state_diff((2, 2, 3, 0), (1, 4, 3, 0), [(0, 1), (1, 4)])
     [correct] state diff: {(0, 1), (1, 4)} changed
     """
-    from fest.history import state_diff
+    from fest.structures.history import state_diff
 
     name = "state diff"
     expected = state_diff(tuple(before), tuple(after))
@@ -319,12 +319,12 @@ def check_replayed_state(factored, k: int, answer: object) -> Verdict:
 
     Examples
     --------
-    >>> from fest.history import History, history_diff
+    >>> from fest.structures.history import History, history_diff
     >>> fh = history_diff(History([(0, 0), (1, 0), (1, 1)], [0, 1], [0.0, 0.0]))
     >>> check_replayed_state(fh, 2, (1, 1))
     [correct] replayed state: after 2 steps the state is (1, 1)
     """
-    from fest.history import apply_diff
+    from fest.structures.history import apply_diff
 
     name = "replayed state"
     states = apply_diff(factored).states
@@ -348,11 +348,11 @@ def check_factored_count(history, answer: object) -> Verdict:
 
     Examples
     --------
-    >>> from fest.history import History
+    >>> from fest.structures.history import History
     >>> check_factored_count(History([(0, 0), (1, 0), (1, 1)], [0, 1], [0.0, 0.0]), 6)
     [correct] factored count: 2 + 2 * 2 changes = 6
     """
-    from fest.history import history_diff
+    from fest.structures.history import history_diff
 
     name = "factored count"
     k = len(history.states[0])
@@ -378,7 +378,7 @@ def check_tree_edges(states, answer: object) -> Verdict:
     >>> check_tree_edges([(0, 1), (0, 2)], 3)
     [correct] tree edges: 3 edges for 2 states
     """
-    from fest.decision_tree import InitialStateTree
+    from fest.structures.initial_tree import InitialStateTree
 
     name = "tree edges"
     states = [tuple(s) for s in states]
@@ -410,8 +410,8 @@ def check_decays_until_pruned(xi_decay: float, threshold: float, answer: object)
     >>> check_decays_until_pruned(0.5, 0.2, 3)
     [correct] decays until pruned: a value of 1 falls below 0.2 at update 3
     """
-    from fest.decision_tree import InitialStateTree
     from fest.errors import InvalidSettingsError
+    from fest.structures.initial_tree import InitialStateTree
 
     name = "decays until pruned"
     if not 0.0 < xi_decay < 1.0 or not threshold > 0.0:
@@ -438,13 +438,13 @@ def check_fest_size(history, answer: object, mode: str = "thesis") -> Verdict:
 
     Examples
     --------
-    >>> from fest.history import History
+    >>> from fest.structures.history import History
     >>> check_fest_size(History([(0, 0), (1, 0), (1, 1)], [0, 1], [0.0, 0.0]), 17)
     [correct] F-EST size: 17 units (edges 6, tree_edges 4, leaves 2, graph_nodes 2, entries 3)
     """
-    from fest.est import ExtendedSequenceTree
-    from fest.factored_est import FactoredEST
     from fest.settings import Settings
+    from fest.structures.est import ExtendedSequenceTree
+    from fest.structures.factored_est import FactoredEST
 
     name = "F-EST size"
     f = FactoredEST(Settings(), mode=mode)
@@ -469,15 +469,15 @@ def check_conflation_share(structure, answer: object) -> Verdict:
 
     Examples
     --------
-    >>> from fest.factored_est import FactoredEST
-    >>> from fest.history import History
+    >>> from fest.structures.factored_est import FactoredEST
+    >>> from fest.structures.history import History
     >>> from fest.settings import Settings
     >>> f = FactoredEST(Settings())
     >>> f.add_history(History([(0, 0), (1, 0), (1, 1), (0, 0)], [0, 0, 0], [0.0] * 3))
     >>> check_conflation_share(f, 0)
     [correct] conflation share: 0 of the graph entries
     """
-    from fest.factored_est import conflation_share
+    from fest.structures.factored_est import conflation_share
 
     name = "conflation share"
     expected = conflation_share(structure)
@@ -500,7 +500,7 @@ def check_q_update(q_sa: float, reward: float, next_values: object, alpha: float
     """Exercise: one Q-learning update by hand (Alg. 3 line 8).
 
     ``Q(s,a) <- (1 - alpha) Q(s,a) + alpha (r + gamma max_a' Q(s',a'))``, with no bootstrap
-    when ``s'`` is terminal. The reference is :class:`fest.qlearning.QLearning` with
+    when ``s'`` is terminal. The reference is :class:`fest.learning.qlearning.QLearning` with
     lambda 0, run on a table holding these values.
 
     Examples
@@ -508,7 +508,7 @@ def check_q_update(q_sa: float, reward: float, next_values: object, alpha: float
     >>> check_q_update(0.0, 1.0, [0.5, 2.0], alpha=0.5, gamma=0.5, answer=1.0)
     [correct] Q-learning update: Q(s, a) becomes 1
     """
-    from fest.qlearning import QLearning
+    from fest.learning.qlearning import QLearning
     from fest.settings import Settings
 
     name = "Q-learning update"
@@ -547,14 +547,14 @@ def check_boltzmann_probabilities(q_values: object, temperature: float,
                                   answer: object) -> Verdict:
     """Exercise: the Boltzmann (softmax) probabilities of one Q row (Eq. 2.6).
 
-    The reference is :func:`fest.policies.boltzmann_probabilities`.
+    The reference is :func:`fest.learning.policies.boltzmann_probabilities`.
 
     Examples
     --------
     >>> check_boltzmann_probabilities([0.0, np.log(3.0)], 1.0, [0.25, 0.75])
     [correct] Boltzmann probabilities: p(a) = exp(Q/tau) / sum exp(Q/tau) (tau = 1)
     """
-    from fest.policies import boltzmann_probabilities
+    from fest.learning.policies import boltzmann_probabilities
 
     name = "Boltzmann probabilities"
     q = np.asarray(q_values, dtype=float).ravel()
@@ -583,16 +583,16 @@ def check_probable_histories(history, gamma: float, answer: object) -> Verdict:
 
     The answer maps each state that has an action in ``history`` to the action sequence of
     its best path to the final state. The reference is
-    :func:`fest.history.probable_histories`.
+    :func:`fest.structures.history.probable_histories`.
 
     Examples
     --------
-    >>> from fest.history import History
+    >>> from fest.structures.history import History
     >>> h = History([(0,), (1,), (0,), (2,)], [0, 1, 2], [-1.0, -1.0, 0.0])
     >>> check_probable_histories(h, 0.9, {(0,): [2], (1,): [1, 2]})
     [correct] probable histories: 2 states, each with its best path (Alg. 11)
     """
-    from fest.history import probable_histories
+    from fest.structures.history import probable_histories
 
     name = "probable histories"
     expected = {p.states[0]: list(p.actions) for p in probable_histories(history, gamma)}
@@ -627,18 +627,18 @@ def check_est_stored_return(histories, settings, sequence: object, state: object
     """Exercise: the R an EST stores for ``state`` under an action sequence after some adds.
 
     The reference adds ``histories`` in order to a fresh
-    :class:`fest.est.ExtendedSequenceTree` (Alg. 5 ADD-HISTORY) and reads
-    :meth:`~fest.est.ExtendedSequenceTree.paths`.
+    :class:`fest.structures.est.ExtendedSequenceTree` (Alg. 5 ADD-HISTORY) and reads
+    :meth:`~fest.structures.est.ExtendedSequenceTree.paths`.
 
     Examples
     --------
-    >>> from fest.history import History
+    >>> from fest.structures.history import History
     >>> from fest.settings import Settings
     >>> hs = [History([(0,), (1,)], [1], [2.0]), History([(0,), (1,)], [1], [4.0])]
     >>> check_est_stored_return(hs, Settings(alpha=0.5), (1,), (0,), 3.0)
     [correct] stored return: R of (0,) after the sequence (1,) is 3
     """
-    from fest.est import ExtendedSequenceTree
+    from fest.structures.est import ExtendedSequenceTree
 
     name = "stored return"
     est = ExtendedSequenceTree(settings)
@@ -675,13 +675,13 @@ def check_optimal_start_value(env, answer: object) -> Verdict:
     Examples
     --------
     >>> import fest
-    >>> from fest.dp import value_iteration
+    >>> from fest.models.dp import value_iteration
     >>> env = fest.make("example")
     >>> V = value_iteration(env.to_mdp()).values
     >>> check_optimal_start_value(env, V[env.state_index(env.reset(seed=0)[0])])
     [correct] optimal start value: 0.9536
     """
-    from fest.dp import value_iteration
+    from fest.models.dp import value_iteration
 
     name = "optimal start value"
     V = value_iteration(env.to_mdp(), theta=1e-10).values
@@ -692,7 +692,7 @@ def check_optimal_start_value(env, answer: object) -> Verdict:
     if abs(value - expected) <= 1e-4:
         return Verdict(name, True, f"{expected:.4f}")
     return Verdict(name, False, f"got {value:.4f}, not V* of the start",
-                   "solve env.to_mdp() with fest.dp.value_iteration and read V at the start "
+                   "solve env.to_mdp() with fest.models.dp.value_iteration and read V at the start "
                    "state (weight by env.initial_distribution() if the start is random)")
 
 
@@ -750,7 +750,7 @@ def check_mean_curve(results, reading: str, domain: str, method: str, metric: st
                 if got.size in (1, rows["run"].nunique()) else "one value per episode")
         return Verdict(name, False, f"expected {expected.size} values, got {got.size}", hint)
     if np.allclose(got, expected, rtol=1e-9, atol=1e-9):
-        from fest.figures import METHOD_LABELS
+        from fest.teaching.figures import METHOD_LABELS
 
         return Verdict(name, True, f"{METHOD_LABELS.get(method, method)}'s {metric} "
                        f"on {domain}, averaged over {rows['run'].nunique()} runs for each of "
@@ -775,7 +775,7 @@ def check_bootstrap_ci(values: object, answer: object) -> Verdict:
     >>> check_bootstrap_ci([1.0, 1.0, 1.0], (1.0, 1.0))
     [correct] bootstrap CI: [1, 1] matches the 95% percentile bootstrap of the mean
     """
-    from fest.figures import bootstrap_band
+    from fest.teaching.figures import bootstrap_band
 
     name = "bootstrap CI"
     x = np.asarray(values, dtype=float).ravel()
@@ -812,7 +812,7 @@ def check_window_means(results, reading: str, domain: str, method: str, metric: 
     >>> check_window_means(t, "w", "taxi", "q", "steps", 2, 2, [20, 30])
     [correct] window means: one mean per run (2 runs) over episodes 2-2
     """
-    from fest.reproduce import per_run_mean
+    from fest.commands.reproduce import per_run_mean
 
     name = "window means"
     expected = per_run_mean(results, reading, domain, method, metric, first, last)
@@ -915,20 +915,20 @@ def check_continuation_units(env, answer: object) -> Verdict:
 def check_variable_order(transitions, variables, answer: object) -> Verdict:
     """Exercise: HEXQ's variable order, most often changing first (Sec. 2.4.2.1).
 
-    The reference is :func:`fest.hexq.variable_order` of the exploration ``transitions``
+    The reference is :func:`fest.learning.hexq.variable_order` of the exploration ``transitions``
     (ties keep the environment's order); ``variables`` are ``env.variables``.
 
     Examples
     --------
-    >>> from fest.factored import Variable
-    >>> from fest.hexq import Transition
+    >>> from fest.models.factored import Variable
+    >>> from fest.learning.hexq import Transition
     >>> xs = [Variable("a", (0, 1)), Variable("b", (0, 1, 2))]
     >>> steps = [Transition((0, 0), 0, 0.0, (0, 1), False),
     ...          Transition((0, 1), 0, 0.0, (1, 2), False)]
     >>> check_variable_order(steps, xs, ["b", "a"])
     [correct] variable order: ['b', 'a'] (changes: b 2, a 1)
     """
-    from fest.hexq import change_counts, variable_order
+    from fest.learning.hexq import change_counts, variable_order
 
     name = "variable order"
     names = [v.name for v in variables]

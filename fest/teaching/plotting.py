@@ -12,11 +12,11 @@ import matplotlib.pyplot as plt
 import networkx as nx
 import numpy as np
 
-from fest.decision_tree import InitialStateTree, value_label
-from fest.diff_graph import DifferenceGraph
 from fest.errors import InvalidActionError, InvalidStateError
-from fest.factored import FactoredMDP, Tree
-from fest.mdp import MDP
+from fest.models.factored import FactoredMDP, Tree
+from fest.models.mdp import MDP
+from fest.structures.diff_graph import DifferenceGraph
+from fest.structures.initial_tree import InitialStateTree, value_label
 
 __all__ = [
     "draw_dbn",
@@ -444,9 +444,9 @@ def draw_est(structure, ax: plt.Axes | None = None, variables: Sequence | None =
              actions: Sequence[str] | None = None, max_lines: int = 8) -> plt.Axes:
     r"""Draw an Extended Sequence Tree or a Factored-EST (Sec. 2.3.1, Fig. 3.3).
 
-    Edges show the action and its psi. For an :class:`~fest.est.ExtendedSequenceTree`
+    Edges show the action and its psi. For an :class:`~fest.structures.est.ExtendedSequenceTree`
     every node lists its continuation ``<state> R xi``. For a
-    :class:`~fest.factored_est.FactoredEST` the root's children list the leaves of their
+    :class:`~fest.structures.factored_est.FactoredEST` the root's children list the leaves of their
     decision tree (``node1 <state> R xi``) and every deeper node its difference graph:
     ``var:value (link) R xi`` per entry and ``var:value → next`` per link; the leaf and
     entry names are those of :meth:`FactoredEST.to_networkx`.
@@ -469,7 +469,7 @@ def draw_est(structure, ax: plt.Axes | None = None, variables: Sequence | None =
     Examples
     --------
     >>> from fest import ExtendedSequenceTree, Settings
-    >>> from fest.history import History
+    >>> from fest.structures.history import History
     >>> est = ExtendedSequenceTree(Settings(gamma=0.5))
     >>> est.add_history(History([(0,), (1,), (2,)], [1, 0], [0.0, 4.0]))
     >>> [x.get_text() for x in draw_est(est, actions=["left", "right"]).texts]

@@ -230,7 +230,7 @@ def history_diff(history: History) -> FactoredHistory:
     [(2, ((2, 3),), 0.0), (4, ((0, 2), (1, 4)), 0.0)]
     """
     if not isinstance(history, History):
-        raise InvalidHistoryError(f"expected a fest.history.History, got {history!r}")
+        raise InvalidHistoryError(f"expected a fest.structures.history.History, got {history!r}")
     S = history.states
     steps = [(a, state_diff(S[i], S[i + 1]), r)
              for i, (a, r) in enumerate(zip(history.actions, history.rewards, strict=True))]
@@ -318,7 +318,7 @@ def probable_histories(history: History, gamma: float) -> list[History]:
     [([(0,), (2,)], [2]), ([(1,), (0,), (2,)], [1, 2])]
     """
     if not isinstance(history, History):  # its parts are reused unchecked below
-        raise InvalidHistoryError(f"expected a fest.history.History, got {history!r}")
+        raise InvalidHistoryError(f"expected a fest.structures.history.History, got {history!r}")
     _check_gamma(gamma)
     n = len(history)
     if n == 0:

@@ -16,7 +16,6 @@ import itertools
 import math
 import numbers
 import operator
-import os
 import types
 from bisect import bisect_right
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -32,7 +31,7 @@ from fest.errors import (
     StateSpaceTooLargeError,
     UnknownNameError,
 )
-from fest.mdp import MDP
+from fest.models.mdp import MDP
 
 __all__ = [
     "DISTRIBUTION_TOLERANCE",
@@ -42,7 +41,6 @@ __all__ = [
     "FactoredMDP",
     "Tree",
     "Variable",
-    "read_spudd",
 ]
 
 #: Largest allowed |sum of a CPT leaf - 1|.
@@ -858,22 +856,6 @@ class FactoredMDP:
         terminal = np.array([self.is_terminal(s) for s in states], dtype=bool)
         return MDP(P, R, self.gamma, terminal=terminal,
                    states=[self.describe(s) for s in states], actions=list(self.actions))
-
-
-def read_spudd(text_or_path: str | os.PathLike,
-               initial: Sequence[tuple[Sequence[int], float]] | None = None) -> FactoredMDP:
-    """Read a SPUDD-format factored MDP: :func:`fest.spudd.read_spudd` (the parser lives there).
-
-    Examples
-    --------
-    >>> m = read_spudd("(variables (a t f)) action stay a (SAMEa) endaction "
-    ...                "reward (a (t (1)) (f (0))) discount 0.5")
-    >>> m.actions, m.to_mdp().P.tolist()
-    (('stay',), [[[1.0, 0.0], [0.0, 1.0]]])
-    """
-    from fest.spudd import read_spudd as read  # the parser needs this module: import here
-
-    return read(text_or_path, initial=initial)
 
 
 def _key_function(positions: Sequence[int]) -> Callable[[Obs], Any]:

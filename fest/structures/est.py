@@ -9,7 +9,8 @@ The root has an empty continuation.
 
 Decay (Alg. 5 UPDATE-NODE) is eager by default: every psi and xi is multiplied at every
 update. ``decay="lazy"`` keeps each value with the update count of its last write and
-decays it on read, pruning from expiry queues (:mod:`fest.decay`), so that an update costs
+decays it on read, pruning from expiry queues (:mod:`fest.structures.decay`), so that an update
+costs
 O(items expiring) instead of O(size), and removes what the eager update removes.
 """
 
@@ -20,10 +21,10 @@ from typing import Any, Protocol
 
 import networkx as nx
 
-from fest.decay import DECAYS, DecayedValue, LazyDecay, RawSlots
 from fest.errors import InvalidActionError, InvalidHistoryError, InvalidSettingsError
-from fest.history import History, probable_histories
 from fest.settings import Settings
+from fest.structures.decay import DECAYS, DecayedValue, LazyDecay, RawSlots
+from fest.structures.history import History, probable_histories
 
 __all__ = ["DECAYS", "Cursor", "ExtendedSequenceTree", "SequenceStructure", "update_tree"]
 
@@ -149,7 +150,8 @@ class ExtendedSequenceTree:
         "eager" (the reference, default): :meth:`update` multiplies every stored psi and xi.
         "lazy": each value is stored with the update count of its last write and read as
         ``value * P[k]``, ``P[k]`` the decay factor multiplied into 1.0 ``k`` times, ``k``
-        the updates since (:class:`fest.decay.LazyDecay`); the update at which it is pruned
+        the updates since (:class:`fest.structures.decay.LazyDecay`); the update at which it is
+        pruned
         is computed at the write by that same formula, and :meth:`update` only removes what
         expires (O(items expiring), not O(size)). A value written once reads exactly as
         eager computes it; after later writes the two differ by a few ulp (at most 3e-15
@@ -207,7 +209,8 @@ class ExtendedSequenceTree:
             If ``history`` is not a History.
         """
         if not isinstance(history, History):
-            raise InvalidHistoryError(f"expected a fest.history.History, got {history!r}")
+            raise InvalidHistoryError(
+                f"expected a fest.structures.history.History, got {history!r}")
         alpha = self.settings.alpha
         returns = history.returns(self.settings.gamma)
         node = self.root
@@ -399,7 +402,7 @@ def update_tree(structure: SequenceStructure, episode_history: History,
 
     Works for any structure with the protocol (EST and Factored-EST). The probable
     histories (Alg. 11, ``settings.gamma``) are added in the order of
-    :func:`fest.history.probable_histories`. ``settings.decay_every`` says when
+    :func:`fest.structures.history.probable_histories`. ``settings.decay_every`` says when
     ``structure.update()`` runs: "episode" once after all are added (Alg. 5 line 6 as
     written); "history" after each added one (THESIS-NOTES 1).
 
@@ -421,7 +424,8 @@ def update_tree(structure: SequenceStructure, episode_history: History,
         If ``episode_history`` is not a History.
     """
     if not isinstance(episode_history, History):
-        raise InvalidHistoryError(f"expected a fest.history.History, got {episode_history!r}")
+        raise InvalidHistoryError(
+            f"expected a fest.structures.history.History, got {episode_history!r}")
     if not isinstance(settings, Settings):
         raise InvalidSettingsError(f"settings must be a fest.Settings, got {settings!r}")
     added = probable_histories(episode_history, settings.gamma)

@@ -26,7 +26,7 @@ Figures (one printed line each, keys of ``results["figures"]``):
     Steps per second of ``fest.make("taxi")`` and of ``gymnasium.make("Taxi-v4")`` on one
     random action sequence; the ratio fest / gymnasium.
 ``value_iteration``
-    :func:`fest.dp.value_iteration` / pymdptoolbox ``ValueIteration`` time on one random
+    :func:`fest.models.dp.value_iteration` / pymdptoolbox ``ValueIteration`` time on one random
     1,000-state MDP, each with the loosest stopping parameter that reaches the same max error
     against the exact solution (policy iteration, then a linear solve).
 ``agent_episodes``
@@ -42,7 +42,7 @@ raised; the traceback goes to ``results["failures"]``), the other figures still 
 ``auto`` (default) lazy where the constructor has a ``decay`` parameter, else eager;
 ``eager`` always eager (a broken lazy version cannot stop the bench); ``lazy`` lazy for both,
 refused before any work if a structure has no lazy decay. The learners of figure 6 and
-``memory`` are made by :func:`fest.agents.make_structure` with the constructors' default
+``memory`` are made by :func:`fest.learning.agents.make_structure` with the constructors' default
 decay, which their line names.
 
 Settings that differ from Table 4.1 are named in the output: the learners run with
@@ -76,8 +76,8 @@ from typing import Any
 import numpy as np
 
 from fest.errors import InvalidSettingsError
-from fest.history import History
 from fest.settings import Settings
+from fest.structures.history import History
 
 __all__ = [
     "DECAY_CHOICES",
@@ -365,7 +365,7 @@ def decay_modes(cls: type) -> tuple[str, ...]:
 
     Examples
     --------
-    >>> from fest.est import ExtendedSequenceTree
+    >>> from fest.structures.est import ExtendedSequenceTree
     >>> "eager" in decay_modes(ExtendedSequenceTree)
     True
     """
@@ -386,7 +386,7 @@ def with_decay(cls: type, decay: str, **kwargs: Any) -> Any:
 
     Examples
     --------
-    >>> from fest.est import ExtendedSequenceTree
+    >>> from fest.structures.est import ExtendedSequenceTree
     >>> from fest.settings import Settings
     >>> with_decay(ExtendedSequenceTree, "eager", settings=Settings()).size()
     0
@@ -492,7 +492,7 @@ class _Recorder:
 def _learner_episodes(domain: str, method: str, episodes: int, seed: int) -> list[History]:
     """The terminated episodes of one learning run (LEARNER_SETTINGS), as Histories."""
     import fest
-    from fest.agents import make_learner
+    from fest.learning.agents import make_learner
 
     env = _Recorder(fest.make(domain))
     learner = make_learner(method, env, LEARNER_SETTINGS, np.random.default_rng(seed))
@@ -503,7 +503,7 @@ def _learner_episodes(domain: str, method: str, episodes: int, seed: int) -> lis
 
 def _replay(structure: Any, episodes: list[History], settings: Settings) -> Callable[[], None]:
     """The call that runs UPDATE-TREE (Alg. 5) for every recorded episode, in order."""
-    from fest.est import update_tree
+    from fest.structures.est import update_tree
 
     def run() -> None:
         for h in episodes:
@@ -512,8 +512,8 @@ def _replay(structure: Any, episodes: list[History], settings: Settings) -> Call
 
 
 def _structures(variables: Any) -> dict[str, tuple[type, dict[str, Any]]]:
-    from fest.est import ExtendedSequenceTree
-    from fest.factored_est import FactoredEST
+    from fest.structures.est import ExtendedSequenceTree
+    from fest.structures.factored_est import FactoredEST
 
     return {"est": (ExtendedSequenceTree, {}),
             "fest": (FactoredEST, {"variables": variables, "mode": "thesis"})}
@@ -671,7 +671,7 @@ def policy_episodes(env: Any, episodes: int, max_steps: int, epsilon: float,
     >>> len(episodes), all(env.is_terminal(h.states[-1]) and len(h) <= 50 for h in episodes)
     (2, True)
     """
-    from fest.dp import value_iteration
+    from fest.models.dp import value_iteration
 
     base = env.base_env
     policy = value_iteration(base.to_mdp()).policy
@@ -707,8 +707,8 @@ def figure_size_distractors(config: Config) -> dict[str, Any]:
     seconds of the whole replay and of each episode (:func:`_replay_laps`).
     """
     import fest
-    from fest.est import update_tree
-    from fest.factored import Variable
+    from fest.models.factored import Variable
+    from fest.structures.est import update_tree
 
     settings = Settings(max_steps=config.size_max_steps)
     out: dict[str, Any] = {}
@@ -745,7 +745,7 @@ def _replay_laps(kinds: Mapping[str, tuple[type, dict[str, Any]]], episodes: lis
     replays every episode into a fresh structure and records the time of each episode's
     UPDATE-TREE (the clock read between episodes costs well under a microsecond).
     """
-    from fest.est import update_tree
+    from fest.structures.est import update_tree
 
     laps: dict[str, list[list[float]]] = {}
 
@@ -833,7 +833,7 @@ def _random_sparse_mdp(n_states: int, n_actions: int, successors: int, gamma: fl
     keeps the span rule of pymdptoolbox from stopping while V is still off by a constant:
     ``V - V_prev`` is 0 there, so its span bounds its max norm.
     """
-    from fest.mdp import MDP
+    from fest.models.mdp import MDP
 
     P = np.zeros((n_actions, n_states, n_states))
     T = n_states - 1
@@ -883,8 +883,8 @@ def figure_value_iteration(config: Config) -> dict[str, Any]:
     Timed: building the model from the arrays and solving it, on both sides. None without
     pymdptoolbox.
     """
-    from fest.dp import policy_iteration, value_iteration
-    from fest.mdp import MDP
+    from fest.models.dp import policy_iteration, value_iteration
+    from fest.models.mdp import MDP
 
     try:
         from mdptoolbox.mdp import ValueIteration
@@ -921,11 +921,11 @@ def figure_value_iteration(config: Config) -> dict[str, Any]:
 def figure_agent_episodes(config: Config) -> dict[str, Any]:
     """Episodes and steps per second of the q, est and fest learners on taxi (interleaved).
 
-    Each repetition is a fresh ``fest.experiments.run`` of ``config.agent_episodes`` episodes
+    Each repetition is a fresh ``fest.experiments.runs.run`` of ``config.agent_episodes`` episodes
     with the same seed, so each method repeats the same episodes; LEARNER_SETTINGS with
     ``max_steps=config.agent_max_steps``.
     """
-    from fest.experiments import run
+    from fest.experiments.runs import run
 
     methods = ("q", "est", "fest")
     settings = LEARNER_SETTINGS.replace(max_steps=config.agent_max_steps)
@@ -952,7 +952,7 @@ _CHILD = """
 import resource, sys, tracemalloc
 import numpy as np
 import fest
-from fest.agents import make_learner
+from fest.learning.agents import make_learner
 from fest.settings import Settings
 method, episodes, seed, max_steps = sys.argv[1], *(int(a) for a in sys.argv[2:5])
 tracemalloc.start()
@@ -1177,8 +1177,8 @@ def _line_vi(row: Mapping[str, Any]) -> str:
 
 
 def _line_agents(fig: Mapping[str, Any]) -> str:
-    from fest.est import ExtendedSequenceTree
-    from fest.factored_est import FactoredEST
+    from fest.structures.est import ExtendedSequenceTree
+    from fest.structures.factored_est import FactoredEST
 
     parts = [f"{m} {row['episodes_per_second']:.1f} episodes/s ({row['steps_per_second']:,.0f} "
              f"steps/s, {row['steps']} steps)" for m, row in fig.items()]

@@ -1,11 +1,11 @@
 """Experiments: repeated seeded runs of a learner on a domain, as one results table.
 
 ``run`` is the serial reference form (Sec. 4.1: "100 experiments are run with 50
-episodes"); every method of :data:`fest.agents.METHODS` plugs into it. ``run_one`` is one
+episodes"); every method of :data:`fest.learning.agents.METHODS` plugs into it. ``run_one`` is one
 of its runs, with the learner kept for analysis. ``sweep`` runs a grid of jobs on any
 ``concurrent.futures.Executor`` (a process pool by default, a dask cluster through
 ``Client.get_executor(pure=False)``) and writes one file per finished run
-(:mod:`fest.results`), so that a killed sweep resumes where it stopped.
+(:mod:`fest.experiments.results`), so that a killed sweep resumes where it stopped.
 
 Run ``i`` of a job draws its randomness from :func:`run_seed_sequence` of (seed, domain
 name, method, i) only: any run can be recomputed alone, and the numbers do not depend on how
@@ -30,9 +30,8 @@ import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
 
-from fest.agents import EnvSpec, Learner, check_method, make_env, make_learner
 from fest.errors import InvalidSettingsError, ResultsError
-from fest.results import (
+from fest.experiments.results import (
     COLUMNS,
     code_version,
     first_difference,
@@ -43,6 +42,7 @@ from fest.results import (
     table_of,
     write_run,
 )
+from fest.learning.agents import EnvSpec, Learner, check_method, make_env, make_learner
 from fest.settings import READINGS, Settings
 
 __all__ = [
@@ -130,7 +130,7 @@ def run_one(domain: EnvSpec, method: str, run: int, episodes: int, seed: int,
 
     Returns
     -------
-    (pandas.DataFrame, fest.agents.Learner)
+    (pandas.DataFrame, fest.learning.agents.Learner)
         The run's rows (columns :data:`COLUMNS`) and its learner after the last episode.
 
     Raises
@@ -178,7 +178,7 @@ def run(domain: EnvSpec, method: str, runs: int, episodes: int, seed: int,
         a factory returning a fresh env, called as ``domain(**domain_options)`` once per
         run; runs are then seeded by ``env.name`` (a domain of your own needs one).
     method : str
-        A key of :data:`fest.agents.METHODS`: "q", "est", "fest", "fest-exact".
+        A key of :data:`fest.learning.agents.METHODS`: "q", "est", "fest", "fest-exact".
     runs, episodes : int
         At least 1 each.
     seed : int
@@ -197,7 +197,7 @@ def run(domain: EnvSpec, method: str, runs: int, episodes: int, seed: int,
     pandas.DataFrame, or (DataFrame, list of Learner) with ``keep=True``
         One row per (run, episode): ``run`` (0-based), ``episode`` (1-based, as the thesis
         figures count), steps, reward, reward_per_step, tree_size, update_seconds,
-        active_steps, active_seconds, truncated (see :class:`fest.agents.EpisodeResult`;
+        active_steps, active_seconds, truncated (see :class:`fest.learning.agents.EpisodeResult`;
         structure columns hold 0 for "q").
 
     Raises
@@ -392,7 +392,8 @@ def sweep(jobs: Iterable[Job | Mapping[str, Any]], executor: Executor | None = N
 
     For every job and run index not yet in ``out``, one task (:func:`run_one`) is submitted
     to ``executor``; as each finishes, the parent writes its file atomically
-    (:func:`fest.results.write_run`). A run whose file exists is skipped, so a sweep started
+    (:func:`fest.experiments.results.write_run`). A run whose file exists is skipped, so a sweep
+    started
     again after a kill computes only what is missing and returns the same table (timing
     columns aside) as one that was never interrupted, for any executor and worker count.
 
@@ -406,7 +407,7 @@ def sweep(jobs: Iterable[Job | Mapping[str, Any]], executor: Executor | None = N
         (``pip install fest[cluster]``). Default: a ProcessPoolExecutor with ``workers``
         processes, shut down at the end.
     out : path
-        Results folder (:mod:`fest.results` layout).
+        Results folder (:mod:`fest.experiments.results` layout).
     workers : int, optional
         Processes of the default pool (default ``os.cpu_count()``); ignored with an
         executor.
@@ -414,13 +415,14 @@ def sweep(jobs: Iterable[Job | Mapping[str, Any]], executor: Executor | None = N
         A tqdm bar over the runs to compute, with an ETA (off under ``TQDM_DISABLE=1``).
     on_code_change : {"error", "redo", "keep"}
         What to do with a stored run written by other fest sources (see
-        :func:`fest.results.code_version`): refuse, compute it again, or keep it.
+        :func:`fest.experiments.results.code_version`): refuse, compute it again, or keep it.
 
     Returns
     -------
     pandas.DataFrame
         The jobs' runs in grid order, run and episode ascending: columns ``reading, domain,
-        options, method`` and then :data:`COLUMNS` (as :func:`fest.results.load_results`).
+        options, method`` and then :data:`COLUMNS` (as
+        :func:`fest.experiments.results.load_results`).
 
     Raises
     ------

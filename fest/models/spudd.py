@@ -41,7 +41,7 @@ from typing import Any
 import numpy as np
 
 from fest.errors import InvalidModelError, StateSpaceTooLargeError
-from fest.factored import MAX_STATES, ActionDBN, FactoredMDP, Tree, Variable
+from fest.models.factored import MAX_STATES, ActionDBN, FactoredMDP, Tree, Variable
 
 __all__ = ["read_spudd"]
 
@@ -223,7 +223,7 @@ def _scalar(model: _Model, expr: tuple, labels: dict, where: str) -> float:
 
 def read_spudd(text_or_path: str | os.PathLike,
                initial: Sequence[tuple[Sequence[int], float]] | None = None) -> FactoredMDP:
-    """Read a SPUDD file (or its text) into a :class:`~fest.factored.FactoredMDP`.
+    """Read a SPUDD file (or its text) into a :class:`~fest.models.factored.FactoredMDP`.
 
     Parameters
     ----------

@@ -1,8 +1,9 @@
 """The figures of Chapter 4: learning curves with a bootstrap band over runs (Figs. 4.3-4.21).
 
 Every figure of the chapter is one entry of :data:`FIGURES`: a metric of the results table
-of :func:`fest.experiments.run` (with the columns ``reading``, ``domain``, ``method`` and
-``max_steps`` added by :mod:`fest.reproduce`), a domain and the methods it compares. A figure
+of :func:`fest.experiments.runs.run` (with the columns ``reading``, ``domain``, ``method`` and
+``max_steps`` added by :mod:`fest.commands.reproduce`), a domain and the methods it compares. A
+figure
 draws one panel per reading of Table 4.1 (:data:`fest.settings.READINGS`): the mean over runs
 per episode and a 95% percentile bootstrap band of that mean (:func:`bootstrap_band`).
 
@@ -277,7 +278,7 @@ def draw_figure(results: pd.DataFrame, number: str, *, readings: Sequence[str] |
     Parameters
     ----------
     results : pandas.DataFrame
-        Rows of :func:`fest.experiments.run` with ``reading``, ``domain``, ``method`` (and
+        Rows of :func:`fest.experiments.runs.run` with ``reading``, ``domain``, ``method`` (and
         optionally ``max_steps``) columns.
     number : str
         A key of :data:`FIGURES`.

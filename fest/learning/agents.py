@@ -1,6 +1,6 @@
 """Learners: Q(lambda) alone, with EST (Alg. 4) and with Factored-EST (Alg. 13, 14).
 
-One loop serves every method: Q(lambda) (:class:`fest.qlearning.QLearning`) learns on every
+One loop serves every method: Q(lambda) (:class:`fest.learning.qlearning.QLearning`) learns on every
 primitive step, and a sequence structure (EST or Factored-EST, or none for plain Q)
 proposes meta-actions through factored epsilon-greedy (Alg. 14). After a terminated episode
 the structure is updated with the episode's history (Alg. 5 UPDATE-TREE).
@@ -8,20 +8,22 @@ the structure is updated with the episode's history (Alg. 5 UPDATE-TREE).
 
 from __future__ import annotations
 
-import importlib
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from fest.domains import make
 from fest.errors import InvalidSettingsError, UnknownNameError
-from fest.est import Cursor, ExtendedSequenceTree, SequenceStructure, update_tree
-from fest.history import History
-from fest.policies import _factored_epsilon_greedy
-from fest.qlearning import QLearning
+from fest.learning.episode import EpisodeResult
+from fest.learning.hexq import HEXQ
+from fest.learning.policies import _factored_epsilon_greedy
+from fest.learning.qlearning import QLearning
 from fest.settings import Settings
+from fest.structures.est import Cursor, ExtendedSequenceTree, SequenceStructure, update_tree
+from fest.structures.factored_est import FactoredEST
+from fest.structures.history import History
 
 __all__ = [
     "METHODS",
@@ -37,7 +39,8 @@ __all__ = [
 #: an env itself (anything with ``reset`` and ``step``).
 EnvSpec = str | Callable[..., Any] | Any
 
-#: Learning methods and what they add to Q(lambda); "hexq" is a learner of its own (fest.hexq).
+#: Learning methods and what they add to Q(lambda); "hexq" is a learner of its own
+#: (fest.learning.hexq).
 METHODS = {
     "q": "Q(lambda) with epsilon-greedy, no structure",
     "est": "Q(lambda) with an Extended Sequence Tree (Alg. 4)",
@@ -45,43 +48,6 @@ METHODS = {
     "fest-exact": "Q(lambda) with Factored-EST, mode 'exact'",
     "hexq": "HEXQ (Alg. 6): discovered hierarchy, sub-MDPs solved by SMDP Q-learning",
 }
-
-
-@dataclass(frozen=True)
-class EpisodeResult:
-    """What one episode reports (one row of :func:`fest.experiments.run`).
-
-    Attributes
-    ----------
-    steps : int
-        Primitive actions taken.
-    reward : float
-        Sum of the rewards (undiscounted).
-    reward_per_step : float
-        ``reward / steps`` (0 for an episode without steps).
-    tree_size : int
-        Units of the structure after this episode's update (0 without a structure).
-    update_seconds : float
-        Wall time of UPDATE-TREE after the episode (0 if it did not run).
-    active_steps : int
-        Steps whose action came from the structure: the activating step (a_M chosen by
-        factored epsilon-greedy) and every step chosen by following the sequence.
-    active_seconds : float
-        Wall time of the structure look-ups made while active (activation and
-        ``Cursor.next_action``).
-    truncated : bool
-        True if ``settings.max_steps`` ran out before a terminal state; such an episode is
-        not added to the structure.
-    """
-
-    steps: int
-    reward: float
-    reward_per_step: float
-    tree_size: int
-    update_seconds: float
-    active_steps: int
-    active_seconds: float
-    truncated: bool
 
 
 def check_method(method: object) -> str:
@@ -97,23 +63,15 @@ def make_structure(method: str, settings: Settings, env: Any) -> SequenceStructu
     Raises
     ------
     UnknownNameError
-        If ``method`` is not in :data:`METHODS`, or Factored-EST is not available.
+        If ``method`` is not in :data:`METHODS`.
     """
     check_method(method)
     if method == "q":
         return None
     if method == "est":
         return ExtendedSequenceTree(settings)
-    try:  # imported lazily: Factored-EST is a separate, heavier module
-        factored_est = importlib.import_module("fest.factored_est")
-    except ModuleNotFoundError as error:
-        if error.name != "fest.factored_est":
-            raise
-        raise UnknownNameError(
-            f"method {method!r} needs fest.factored_est.FactoredEST, which is not "
-            "available in this installation") from error
     mode = "exact" if method == "fest-exact" else "thesis"
-    return factored_est.FactoredEST(settings, variables=env.variables, mode=mode)
+    return FactoredEST(settings, variables=env.variables, mode=mode)
 
 
 class Learner:
@@ -240,8 +198,6 @@ def make_env(domain: EnvSpec, domain_options: Mapping[str, Any] | None = None) -
     """
     options = dict(domain_options or {})
     if isinstance(domain, str):
-        from fest.domains import make  # lazy: the domains import their models
-
         return make(domain, **options)
     if _is_env(domain):
         if options:
@@ -294,6 +250,6 @@ def make_learner(method: str, env: EnvSpec, settings: Settings,
     """  # noqa: E501
     check_method(method)  # before any env is built
     env = make_env(env)
-    if method == "hexq":  # imported here: fest.hexq builds on this module's learners
-        return importlib.import_module("fest.hexq").HEXQ(env, settings, rng)
+    if method == "hexq":
+        return HEXQ(env, settings, rng)
     return Learner(env, settings, make_structure(method, settings, env), rng)

@@ -17,10 +17,10 @@ from IPython.display import display
 from matplotlib.figure import Figure
 
 from fest.errors import InvalidSettingsError
-from fest.factored_est import MODES, FactoredEST
-from fest.history import History
-from fest.plotting import draw_est, state_text
 from fest.settings import Settings
+from fest.structures.factored_est import MODES, FactoredEST
+from fest.structures.history import History
+from fest.teaching.plotting import draw_est, state_text
 
 __all__ = ["EpisodePlayer", "InsertionExplorer", "SettingsExplorer", "build_insertions",
            "draw_episode_frame", "draw_insertions", "play_actions", "plot_settings_run"]
@@ -76,7 +76,7 @@ def draw_insertions(histories: Sequence[History], step: int, mode: str = "thesis
     """The Factored-EST after the first ``step`` insertions, drawn (a pure function).
 
     The decision trees of the root's children and the difference graphs below them are
-    drawn by :func:`fest.plotting.draw_est`; the title names the last history added.
+    drawn by :func:`fest.teaching.plotting.draw_est`; the title names the last history added.
     The figure is not registered with pyplot, so nothing is shown twice in a notebook.
 
     Parameters
@@ -202,14 +202,14 @@ def plot_settings_run(domain: str, method: str, settings: Settings, runs: int = 
                       figsize: tuple[float, float] = (10.0, 3.8)) -> Figure:
     """The learning curve of a quick experiment under ``settings`` (a pure function).
 
-    Runs :func:`fest.experiments.run` and draws, per episode, the mean steps over the runs
+    Runs :func:`fest.experiments.runs.run` and draws, per episode, the mean steps over the runs
     with the band of one standard deviation (left) and the mean structure size (right; 0 for
     "q"). Same arguments, same figure.
 
     Parameters
     ----------
     domain, method : str
-        As in :func:`fest.experiments.run`.
+        As in :func:`fest.experiments.runs.run`.
     settings : Settings
     runs, episodes : int
         At least 1 each; keep them small, this runs while the reader waits.
@@ -224,7 +224,7 @@ def plot_settings_run(domain: str, method: str, settings: Settings, runs: int = 
     Raises
     ------
     UnknownNameError, InvalidSettingsError
-        As :func:`fest.experiments.run`.
+        As :func:`fest.experiments.runs.run`.
 
     Examples
     --------
@@ -232,7 +232,7 @@ def plot_settings_run(domain: str, method: str, settings: Settings, runs: int = 
     >>> [ax.get_ylabel() for ax in fig.axes]
     ['steps (mean of 2 runs)', 'structure size (units)']
     """
-    from fest.experiments import run
+    from fest.experiments.runs import run
 
     table = run(domain, method, runs=runs, episodes=episodes, seed=seed, settings=settings,
                 progress=False)
@@ -506,7 +506,7 @@ def draw_episode_frame(env: Any, history: History, t: int,
     from fest.errors import InvalidHistoryError
 
     if not isinstance(history, History):
-        raise InvalidHistoryError(f"expected a fest.history.History, got {history!r}")
+        raise InvalidHistoryError(f"expected a fest.structures.history.History, got {history!r}")
     n = len(history)
     if isinstance(t, bool) or not isinstance(t, int) or not 0 <= t <= n:
         raise InvalidSettingsError(f"t must be an integer in [0, {n}], got {t!r}")

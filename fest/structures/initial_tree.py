@@ -16,8 +16,8 @@ from typing import Any
 
 import networkx as nx
 
-from fest.decay import check_decay
 from fest.errors import InvalidStateError
+from fest.structures.decay import check_decay
 
 __all__ = ["InitialStateTree", "Leaf", "StoredValue", "value_label"]
 
@@ -31,7 +31,7 @@ def value_label(variables: Sequence[Any] | None, var: int, value: int) -> tuple[
 
     Examples
     --------
-    >>> from fest.factored import Variable
+    >>> from fest.models.factored import Variable
     >>> value_label([Variable("Pass", ("R", "G", "B", "Y", "T"))], 0, 4), value_label(None, 2, 3)
     (('Pass', 'T'), ('x2', 3))
     """

@@ -125,7 +125,8 @@ class QLearning:
             If ``action`` is not in ``range(n_actions)``.
         InvalidHistoryError
             If ``reward`` is not a finite number (it would make Q non-finite, and the
-            action choices of :mod:`fest.agents` rely on finite rows without checking them).
+            action choices of :mod:`fest.learning.agents` rely on finite rows without checking
+            them).
         """
         if isinstance(action, bool) or not 0 <= action < self.Q.n_actions:
             raise InvalidActionError(

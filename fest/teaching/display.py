@@ -16,7 +16,7 @@ def source(obj: Callable | type, docstring: bool = False) -> str:
 
     Examples
     --------
-    >>> from fest.dp import greedy_policy
+    >>> from fest.models.dp import greedy_policy
     >>> print(source(greedy_policy).splitlines()[0])
     def greedy_policy(mdp: MDP, V: np.ndarray) -> np.ndarray:
     """

@@ -25,8 +25,8 @@ sub-MDPs". The construction, in the order of Sec. 2.4.2.1:
    the top level (the last variable) has one task, the whole problem, whose E function is
    updated with the task rewards. Execution is EXECUTE-HEXQ (Alg. 6).
 
-:class:`HEXQ` is a learner with the episode interface of :class:`fest.agents.Learner`
-(``run_episode(seed) -> EpisodeResult``) so that ``fest.experiments.run(..., "hexq", ...)``
+:class:`HEXQ` is a learner with the episode interface of :class:`fest.learning.agents.Learner`
+(``run_episode(seed) -> EpisodeResult``) so that ``fest.experiments.runs.run(..., "hexq", ...)``
 can use it. Choices the thesis leaves open are in ``docs/ambiguities.md``.
 """
 
@@ -42,9 +42,9 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
-from fest.agents import EpisodeResult
 from fest.errors import InvalidModelError, InvalidSettingsError
-from fest.policies import epsilon_greedy
+from fest.learning.episode import EpisodeResult
+from fest.learning.policies import epsilon_greedy
 from fest.settings import Settings
 
 __all__ = ["HEXQ", "Exit", "HEXQError", "Level", "Transition", "explore", "variable_order"]

@@ -1,8 +1,8 @@
 """Factored Extended Sequence Tree (thesis Sec. 3.3, Alg. 12, 13, 15; Fig. 3.3).
 
 A Factored-EST is ``<D, N, E>``: the root's children are decision trees of initial
-states (:class:`~fest.decision_tree.InitialStateTree`), every deeper node is a state
-difference graph (:class:`~fest.diff_graph.DifferenceGraph`), and every edge carries an
+states (:class:`~fest.structures.initial_tree.InitialStateTree`), every deeper node is a state
+difference graph (:class:`~fest.structures.diff_graph.DifferenceGraph`), and every edge carries an
 action and its eligibility psi. The edge ``a_i`` leads to the node that holds state
 ``s_i`` (the state in which ``a_i`` is taken): the decision tree holds ``s_1``, the
 graph at depth ``i`` holds ``diff(i)``, the change from ``s_{i-1}`` to ``s_i``.
@@ -16,7 +16,7 @@ Two linking modes (DESIGN.md, THESIS-NOTES 8, docs/ambiguities.md):
   continuation is one concrete state path. The key costs ``|S| - 1`` extra references
   for difference sets of two or more variables (``size(detail=True)["entry_diffs"]``).
 
-It has the interface of :class:`fest.est.ExtendedSequenceTree` (docs/internals.md).
+It has the interface of :class:`fest.structures.est.ExtendedSequenceTree` (docs/internals.md).
 """
 
 from __future__ import annotations
@@ -27,17 +27,17 @@ from typing import Any
 
 import networkx as nx
 
-from fest.decay import DECAYS, DecayedValue, LazyDecay, RawSlots
-from fest.decision_tree import InitialStateTree, Leaf, StoredValue
-from fest.diff_graph import EMPTY, DifferenceGraph, Entry
 from fest.errors import (
     InvalidActionError,
     InvalidModelError,
     InvalidSettingsError,
     InvalidStateError,
 )
-from fest.history import History, history_diff, state_diff
 from fest.settings import Settings
+from fest.structures.decay import DECAYS, DecayedValue, LazyDecay, RawSlots
+from fest.structures.diff_graph import EMPTY, DifferenceGraph, Entry
+from fest.structures.history import History, history_diff, state_diff
+from fest.structures.initial_tree import InitialStateTree, Leaf, StoredValue
 
 __all__ = ["DECAYS", "MODES", "Continuation", "FactoredCursor", "FactoredEST", "conflation_share"]
 
@@ -143,7 +143,7 @@ class FactoredEST:
     decay : {"eager", "lazy"}
         "eager" (the reference, default) multiplies every psi and xi at each update, as
         Alg. 15 reads. "lazy" stores each value with the update count of its last write,
-        decays it on read and prunes from expiry queues (:mod:`fest.decay`), so an update
+        decays it on read and prunes from expiry queues (:mod:`fest.structures.decay`), so an update
         costs O(items expiring or removed with them) instead of O(size); it gives the same
         structure, and the same numbers to about 1e-12 relative
         (tests/test_factored_est_lazy.py; docs/ambiguities.md).
@@ -156,7 +156,7 @@ class FactoredEST:
 
     Examples
     --------
-    >>> from fest.history import History
+    >>> from fest.structures.history import History
     >>> f = FactoredEST(Settings(gamma=0.5))
     >>> f.add_history(History([(0, 0), (1, 0), (1, 1), (0, 0)], [2, 0, 1], [0.0, 0.0, 8.0]))
     >>> f.actions_at((0, 0))
@@ -232,7 +232,8 @@ class FactoredEST:
             If a state does not fit the structure's variables.
         """
         if not isinstance(history, History):
-            raise InvalidStateError(f"history must be a fest.history.History, got {history!r}")
+            raise InvalidStateError(
+                f"history must be a fest.structures.history.History, got {history!r}")
         if len(history) == 0:
             return
         for state in history.states:
@@ -614,7 +615,7 @@ def _successors(index: dict[object, list[tuple[StoredValue, list[Diff]]]], state
     """(next state, entry) for every step from ``state`` that the indexed graph contains.
 
     A difference set is a step from ``state`` only if it changes every variable it
-    names (that is how :func:`~fest.history.history_diff` builds it).
+    names (that is how :func:`~fest.structures.history.history_diff` builds it).
     """
     for entry, sets in index.get(link, ()):
         for S in sets:
@@ -698,7 +699,7 @@ def conflation_share(structure: FactoredEST) -> float:
 
     Examples
     --------
-    >>> from fest.history import History
+    >>> from fest.structures.history import History
     >>> f = FactoredEST(Settings())
     >>> f.add_history(History([(0, 0), (1, 0), (1, 1), (0, 0)], [0, 0, 0], [0.0] * 3))
     >>> f.add_history(History([(0, 0), (2, 0), (2, 2), (0, 0)], [0, 0, 0], [0.0] * 3))

@@ -27,9 +27,9 @@ from typing import Any
 
 import networkx as nx
 
-from fest.decay import check_decay
-from fest.decision_tree import StoredValue, value_label
 from fest.errors import InvalidStateError
+from fest.structures.decay import check_decay
+from fest.structures.initial_tree import StoredValue, value_label
 
 __all__ = ["EMPTY", "DifferenceGraph", "Entry", "GraphNode"]
 
@@ -252,7 +252,7 @@ class DifferenceGraph:
         Parameters
         ----------
         variables : sequence of Variable, optional
-            Names and value labels (:func:`fest.decision_tree.value_label`).
+            Names and value labels (:func:`fest.structures.initial_tree.value_label`).
         names : mapping, optional
             Names of entries and of their links (leaves, or entries in mode "exact").
 

@@ -3,8 +3,8 @@
 The experiments of Sec. 4.1 ("100 experiments are run with 50 episodes") are run for every
 reading of Table 4.1 in :data:`fest.settings.READINGS` (THESIS-NOTES 1, 3): coffee, taxi and
 room with Q-learning, EST and factored-EST, and taxi-loc with HEXQ as well for Fig. 4.21
-(when ``fest.agents.METHODS`` has "hexq"). Then every figure of Chapter 4 is drawn
-(:mod:`fest.figures`) and every claim of the chapter is decided by an explicit rule
+(when ``fest.learning.agents.METHODS`` has "hexq"). Then every figure of Chapter 4 is drawn
+(:mod:`fest.teaching.figures`) and every claim of the chapter is decided by an explicit rule
 (:data:`CLAIMS`): a claim that does not hold is reported, never tuned away.
 
 Sizes (:data:`PLANS`): "full" is the thesis' 100 runs x 50 episodes; "quick" (``make run``)
@@ -13,7 +13,7 @@ taxi episodes run to the 10,000-step limit); any other size is "custom". Each si
 own folders, ``data/results/<size>/`` and ``data/figures/<size>/``; the claims of the full
 size go to ``docs/claims.md``, the others' to their results folder. Output of one size never
 goes into another's folder (:func:`check_separate`). Full and custom runs are resumable (one
-file per run, :func:`fest.experiments.sweep`); quick runs are computed afresh each time.
+file per run, :func:`fest.experiments.runs.sweep`); quick runs are computed afresh each time.
 
 The value-iteration summary of the domains (``fest.cli.solve_domain``: each domain's optimal
 start-state value) is part of the output, as before.
@@ -36,8 +36,8 @@ import numpy as np
 import pandas as pd
 
 from fest.errors import InvalidSettingsError, ResultsError
-from fest.figures import METHOD_LABELS, bootstrap_means, episode_matrix, write_figures
 from fest.settings import READINGS, Settings
+from fest.teaching.figures import METHOD_LABELS, bootstrap_means, episode_matrix, write_figures
 
 __all__ = [
     "CHAPTER4_DOMAINS",
@@ -149,7 +149,7 @@ PLANS = {"full": Plan(runs=100, episodes=50),
 
 
 def _has_hexq() -> bool:
-    from fest.agents import METHODS
+    from fest.learning.agents import METHODS
 
     return "hexq" in METHODS
 
@@ -160,11 +160,11 @@ def plan_jobs(plan: Plan, domains: Iterable[str] = CHAPTER4_DOMAINS,
 
     coffee, taxi and room get Q, EST and factored-EST; taxi-loc (Fig. 4.21) gets them and
     HEXQ, and is left out when HEXQ is not available (``hexq`` default: whether
-    ``fest.agents.METHODS`` has it). Other domains are ignored.
+    ``fest.learning.agents.METHODS`` has it). Other domains are ignored.
 
     Returns
     -------
-    list of fest.experiments.Job
+    list of fest.experiments.runs.Job
 
     Examples
     --------
@@ -172,7 +172,7 @@ def plan_jobs(plan: Plan, domains: Iterable[str] = CHAPTER4_DOMAINS,
     >>> [(j.reading, j.domain, j.method) for j in jobs]
     [('working', 'taxi', 'q'), ('working', 'taxi', 'est'), ('working', 'taxi', 'fest')]
     """
-    from fest.experiments import Job
+    from fest.experiments.runs import Job
 
     hexq = _has_hexq() if hexq is None else hexq
     jobs = []
@@ -189,7 +189,7 @@ def plan_jobs(plan: Plan, domains: Iterable[str] = CHAPTER4_DOMAINS,
 
 def run_jobs(jobs: Sequence[Any], out: Path, workers: int = 1,
              progress: bool = False) -> pd.DataFrame:
-    """Run ``jobs`` with :func:`fest.experiments.sweep` into ``out``; add ``max_steps``.
+    """Run ``jobs`` with :func:`fest.experiments.runs.sweep` into ``out``; add ``max_steps``.
 
     Returns
     -------
@@ -197,7 +197,7 @@ def run_jobs(jobs: Sequence[Any], out: Path, workers: int = 1,
         The sweep's table (``reading, domain, options, method`` and the run columns) with a
         ``max_steps`` column: the cap each row ran under.
     """
-    from fest.experiments import sweep
+    from fest.experiments.runs import sweep
 
     table = sweep(jobs, out=out, workers=workers, progress=progress)
     caps = {job.reading: job.settings.max_steps for job in jobs}
@@ -438,7 +438,7 @@ def per_run_mean(results: pd.DataFrame, reading: str, domain: str, method: str, 
     Parameters
     ----------
     results : pandas.DataFrame
-        A results table (:func:`fest.figures.episode_matrix` reads it).
+        A results table (:func:`fest.teaching.figures.episode_matrix` reads it).
     reading, domain, method, metric : str
     first, last : int
         1-based, inclusive; ``last`` None: to the end. A negative ``first`` means the last
@@ -909,7 +909,8 @@ def _header(plan: Plan, size: str, readings: Sequence[str], hexq: bool) -> str:
                 " (not the full size: `docs/claims.md` comes from full results only)."),
              "",
              f"- {plan.runs} runs x {plan.episodes} episodes per (reading, domain, method), "
-             f"seed {plan.seed}; rules and intervals: `fest.reproduce.CLAIMS`, 95% percentile "
+             f"seed {plan.seed}; rules and intervals: `fest.commands.reproduce.CLAIMS`, "
+             f"95% percentile "
              f"bootstrap over runs ({N_BOOT} resamples).",
              "- Episode 1 runs with an empty tree; the thesis omits it from its plots "
              "(THESIS-NOTES 9); windows starting at episode 2 leave it out.",
@@ -920,8 +921,8 @@ def _header(plan: Plan, size: str, readings: Sequence[str], hexq: bool) -> str:
         lines.append(f"- reading `{reading}`: lambda {s.lambda_}, decay every "
                      f"{s.decay_every}, max_steps {s.max_steps:,}{cap}.")
     if not hexq:
-        lines.append("- HEXQ is not available (`fest.agents.METHODS` has no 'hexq'): taxi-loc "
-                     "and Fig. 4.21 were not run; their claims are not measured.")
+        lines.append("- HEXQ is not available (`fest.learning.agents.METHODS` has no 'hexq'): "
+                     "taxi-loc and Fig. 4.21 were not run; their claims are not measured.")
     lines.append("- Figs. 4.18-4.20 (active milliseconds) carry no claim in the thesis.")
     return "\n".join(lines)
 
@@ -1006,7 +1007,8 @@ def reproduce(plan: Plan, domains: Sequence[str] = CHAPTER4_DOMAINS,
         print(f"wrote {save_results(results, results_dir, meta)} ({len(jobs)} jobs, "
               f"experiments wall time {seconds:.1f} s)")
     if not hexq:
-        print("note: fest.agents.METHODS has no 'hexq': taxi-loc and Fig. 4.21 are skipped")
+        print("note: fest.learning.agents.METHODS has no 'hexq': taxi-loc and Fig. 4.21 "
+              "are skipped")
     figures = write_figures(results, figures_dir, smooth=smooth, omit_first=omit_first,
                             seed=plan.seed)
     print(f"wrote {len(figures)} figures into {figures_dir}")

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fest.errors import InvalidMDPError
-from fest.mdp import MDP
+from fest.models.mdp import MDP
 
 __all__ = ["Solution", "greedy_policy", "policy_evaluation", "policy_iteration", "value_iteration"]
 
@@ -247,7 +247,7 @@ def _iterative_evaluation(mdp: MDP, policy: np.ndarray, V: np.ndarray, theta: fl
 
 def _check_solver_args(mdp: MDP, theta: float, max_iterations: int) -> None:
     if not isinstance(mdp, MDP):
-        raise InvalidMDPError(f"expected a fest.mdp.MDP, got {type(mdp).__name__}")
+        raise InvalidMDPError(f"expected a fest.models.mdp.MDP, got {type(mdp).__name__}")
     if not theta > 0:
         raise InvalidMDPError(f"theta must be > 0, got {theta!r}")
     if isinstance(max_iterations, bool) or not isinstance(max_iterations, int) \

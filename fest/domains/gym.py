@@ -4,7 +4,7 @@
 turns a Gymnasium toy-text environment with a tabular model (``env.unwrapped.P``) into a
 fest domain, with one state variable or, when its state number is a ravelled index of
 independent parts (Taxi-v4), with those parts as variables. Gymnasium is imported only
-inside the functions: ``import fest.gym`` works without it.
+inside the functions: ``import fest.domains.gym`` works without it.
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import numpy as np
 
 from fest.domains.base import FactoredEnv
 from fest.errors import InvalidModelError
-from fest.factored import ActionDBN, FactoredMDP, Tree, Variable
+from fest.models.factored import ActionDBN, FactoredMDP, Tree, Variable
 
 __all__ = ["TAXI_V4_ACTIONS", "TAXI_V4_FACTORS", "as_gymnasium", "from_gymnasium"]
 
@@ -37,8 +37,8 @@ def _gymnasium() -> Any:
         import gymnasium
     except ModuleNotFoundError as error:
         raise ModuleNotFoundError(
-            "fest.gym needs gymnasium, which is not installed; install the extra 'compare': "
-            "pip install 'fest[compare]'", name="gymnasium") from error
+            "fest.domains.gym needs gymnasium, which is not installed; install the "
+            "extra 'compare': pip install 'fest[compare]'", name="gymnasium") from error
     return gymnasium
 
 

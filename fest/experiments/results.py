@@ -1,4 +1,4 @@
-"""Results files of :func:`fest.experiments.sweep`: one small JSON file per finished run.
+"""Results files of :func:`fest.experiments.runs.sweep`: one small JSON file per finished run.
 
 Layout under the output folder ``out``::
 
@@ -27,8 +27,8 @@ from typing import Any
 
 import pandas as pd
 
-from fest.agents import EpisodeResult
 from fest.errors import ResultsError
+from fest.learning.episode import EpisodeResult
 
 __all__ = [
     "COLUMNS",
@@ -47,7 +47,7 @@ __all__ = [
 
 #: Format tag of a run file; a file with another tag is refused.
 FORMAT = "fest-run/1"
-#: Columns of one run's table, in order (those of :func:`fest.experiments.run`).
+#: Columns of one run's table, in order (those of :func:`fest.experiments.runs.run`).
 COLUMNS = ("run", "episode", *(f.name for f in fields(EpisodeResult)))
 #: Columns that say which job a row belongs to, put first by :func:`load_results`.
 KEY_COLUMNS = ("reading", "domain", "options", "method")
@@ -259,7 +259,7 @@ def load_results(out: str | os.PathLike) -> pd.DataFrame:
     Parameters
     ----------
     out : path
-        A folder :func:`fest.experiments.sweep` wrote.
+        A folder :func:`fest.experiments.runs.sweep` wrote.
 
     Returns
     -------

@@ -13,8 +13,9 @@ and ``### BEGIN HIDDEN TESTS`` / ``### END HIDDEN TESTS`` enclose checks a stude
 is valid Python), a hidden-test region disappears, and outputs and execution counts are
 cleared. A student copy has no markers left, so exporting it again changes nothing.
 
-An *exercise* is a code cell that calls a ``check_*`` function of :mod:`fest.exercises`; it
-shows a :class:`~fest.exercises.Verdict`, whose repr starts with ``[correct]`` or ``[not yet]``.
+An *exercise* is a code cell that calls a ``check_*`` function of :mod:`fest.teaching.exercises`; it
+shows a :class:`~fest.teaching.exercises.Verdict`, whose repr starts with ``[correct]`` or ``[not
+yet]``.
 :func:`check_notebook` scores a notebook by running, in one kernel and in order, its code cells
 up to and including the last exercise, except cells tagged ``slow`` (the tag is for cells no
 exercise depends on: long experiments). Everything an exercise uses is defined above it, so

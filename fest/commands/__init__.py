@@ -1,0 +1,1 @@
+"""Commands: the ``fest`` subcommands (arguments, progress and printing only)."""

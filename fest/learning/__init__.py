@@ -1,0 +1,1 @@
+"""Learning: policies, Q-learning, the learners with EST / F-EST, HEXQ."""

@@ -1,0 +1,1 @@
+"""Models: MDPs, factored MDPs and their exact solution (thesis Ch. 2)."""

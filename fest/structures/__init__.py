@@ -1,0 +1,1 @@
+"""Structures: histories, Extended Sequence Trees and Factored-EST (thesis Ch. 3)."""

@@ -1,0 +1,1 @@
+"""Teaching: drawings, Chapter 4 figures, widgets, classroom tools, exercises."""
