@@ -18,7 +18,7 @@ NBVAL_FLAGS := --nbval --nbval-current-env --nbval-cell-timeout=120 \
 export PYTHONHASHSEED := 0
 export PIP_DISABLE_PIP_VERSION_CHECK := 1
 
-.PHONY: help run test test-browser lint pytest nbval notebooks docs install install-dev clean
+.PHONY: help run test test-browser lint pytest nbval notebooks docs lab install install-dev clean
 
 help:
 	@echo "make run           install fest in $(VENV) and run 'fest reproduce --quick'"
@@ -26,6 +26,7 @@ help:
 	@echo "make docs          regenerate docs/api.md from the docstrings"
 	@echo "make test-browser  install chromium (apt-get) and fest[browser]; notebook 06 in JupyterLab"
 	@echo "make notebooks     re-execute every notebook in place (commit the result)"
+	@echo "make lab           start JupyterLab in notebooks/ from $(VENV)"
 	@echo "make clean         remove $(VENV), caches and build files"
 
 run: $(RUN_STAMP)
@@ -67,6 +68,10 @@ test-browser: $(BROWSER_STAMP)
 # the API reference from the docstrings (tests/test_docs.py fails when it is stale)
 docs: $(DEV_STAMP)
 	$(PY) tools/make_api_docs.py
+
+# JupyterLab from the project's environment (the dev extra installs it), in the notebooks' folder.
+lab: $(DEV_STAMP)
+	$(VENV)/bin/jupyter lab --notebook-dir=notebooks
 
 notebooks: $(DEV_STAMP)
 	$(PY) -c "import matplotlib.pyplot"

@@ -10,6 +10,7 @@ from __future__ import annotations
 __all__ = [
     "FestError",
     "InvalidActionError",
+    "InvalidEnvError",
     "InvalidHistoryError",
     "InvalidMDPError",
     "InvalidModelError",
@@ -19,6 +20,7 @@ __all__ = [
     "ResultsError",
     "StateSpaceTooLargeError",
     "UnknownNameError",
+    "UsageError",
 ]
 
 
@@ -50,6 +52,10 @@ class InvalidModelError(FestError, ValueError):
     """A factored model (variables, trees, DBNs) is malformed."""
 
 
+class InvalidEnvError(InvalidModelError):
+    """An environment breaks the contract fest's learners rely on (found by ``check_env``)."""
+
+
 class StateSpaceTooLargeError(FestError, ValueError):
     """A state space is too large to enumerate into a tabular MDP."""
 
@@ -60,6 +66,13 @@ class InvalidNotebookError(FestError, ValueError):
 
 class ResultsError(FestError, ValueError):
     """A results file is corrupt or was written under other settings."""
+
+
+class UsageError(FestError, ValueError):
+    """A command was used wrongly (a bad path, kind or value found once its arguments are parsed).
+
+    The command line prints its message in one line and exits with 2, as for a bad option.
+    """
 
 
 class UnknownNameError(FestError, KeyError):

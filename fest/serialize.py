@@ -22,7 +22,7 @@ no recursion and every link points back to an item already read):
   raw stored one, and ``clock`` holds the update counts, so a loaded structure reads, decays
   and prunes exactly as the original does (same numbers, bit for bit).
 
-Every value read back goes through the structures' own constructors of parts (nodes,
+Every value read back goes through the structures' public restore methods (of nodes,
 edges, decision trees, graph nodes and entries), so their invariants hold.
 """
 
@@ -31,21 +31,22 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from fest.checks import is_int, is_real
 from fest.errors import FestError, ResultsError
 from fest.learning.qlearning import QLearning, QTable
 from fest.models.factored import Variable
 from fest.settings import Settings
-from fest.structures.decay import LazyDecay
-from fest.structures.diff_graph import DifferenceGraph, GraphNode
+from fest.structures.decay import Saved, saved
 from fest.structures.est import ExtendedSequenceTree
-from fest.structures.factored_est import FactoredEST
-from fest.structures.initial_tree import InitialStateTree, StoredValue
+from fest.structures.factored_est import DiffNode, FactoredEST, TreeNode
+from fest.structures.initial_tree import StoredValue
 
 __all__ = ["KINDS", "VERSION", "SerializeError", "from_dict", "load", "save", "to_dict"]
 
@@ -128,9 +129,10 @@ def _state(state: Sequence[int]) -> list[int]:
     return [int(v) for v in state]
 
 
-def _decayed(item: Any, name: str, lazy: bool) -> list[Any]:
-    """``[value]`` (eager) or ``[raw value, stamp]`` (lazy: fest.structures.decay's slots)."""
-    return [item._value, item._stamp] if lazy else [getattr(item, name)]
+def _decayed(item: Any, name: str) -> list[Any]:
+    """``[value]`` (eager) or ``[raw value, stamp]`` (lazy)."""
+    value = saved(item, name)
+    return [value.value] if value.stamp is None else list(value)
 
 
 def _qtable_data(Q: QTable) -> Data:
@@ -143,30 +145,22 @@ def _qlearning_data(learner: QLearning) -> Data:
             "traces": [[_state(s), int(a), float(e)] for (s, a), e in learner.traces.items()]}
 
 
-def _clocks(structure: ExtendedSequenceTree | FactoredEST) -> Data | None:
-    if structure.decay != "lazy":
-        return None
-    return {"psi": structure._psi.now, "xi": structure._xi.now}
-
-
 def _est_data(est: ExtendedSequenceTree) -> Data:
-    lazy = est.decay == "lazy"
     nodes: list[Data] = []
     stack = [(-1, est.root)]
     while stack:  # depth first, parents before children
         parent, node = stack.pop()
         for action, edge in node.children.items():
             nodes.append({"parent": parent, "action": action,
-                          "psi": _decayed(edge, "psi", lazy),
-                          "continuation": [[_state(s), *_decayed(t, "xi", lazy), t.R]
-                                           for s, t in edge.node.continuation.items()]})
-            stack.append((len(nodes) - 1, edge.node))
-    return {"settings": est.settings.to_dict(), "decay": est.decay, "clock": _clocks(est),
+                          "psi": _decayed(edge, "psi"),
+                          "continuation": [[_state(s), *_decayed(t, "xi"), t.R]
+                                           for s, t in edge.child.continuation.items()]})
+            stack.append((len(nodes) - 1, edge.child))
+    return {"settings": est.settings.to_dict(), "decay": est.decay, "clock": est.clock,
             "nodes": nodes}
 
 
 def _fest_data(f: FactoredEST) -> Data:
-    lazy = f.decay == "lazy"
     ids: dict[StoredValue, int] = {}
 
     def row(item: StoredValue) -> list[Any]:
@@ -174,37 +168,30 @@ def _fest_data(f: FactoredEST) -> Data:
         return [ids[item]]
 
     nodes: list[Data] = []
-    stack = [(-1, f.root)]
+    stack: list[tuple[int, Any]] = [(-1, f.root)]
     while stack:
         parent, node = stack.pop()
         for action, edge in node.children.items():
-            content = edge.child.content
-            record: Data = {"parent": parent, "action": action,
-                            "psi": _decayed(edge, "psi", lazy)}
-            if isinstance(content, InitialStateTree):
-                record["leaves"] = [[*row(leaf), _state(leaf.state),
-                                     *_decayed(leaf, "xi", lazy), leaf.R]
-                                    for leaf in content.leaves()]
+            child = edge.child
+            record: Data = {"parent": parent, "action": action, "psi": _decayed(edge, "psi")}
+            if isinstance(child, TreeNode):
+                record["leaves"] = [[*row(leaf), _state(leaf.state), *_decayed(leaf, "xi"),
+                                     leaf.R] for leaf in child.content.leaves()]
             else:
+                graph = child.content
                 record["graph_nodes"] = [[list(label), sorted(list(t) for t in gn.out)]
-                                         for label, gn in content.nodes.items()]
-                record["entries"] = [
-                    [*row(e), list(label), _link_id(ids, e.link),
+                                         for label, gn in graph.nodes.items()]
+                record["entries"] = [  # every link is an ancestor's item, written before
+                    [*row(e), list(label), ids[e.link],
                      None if e.diff is None else [list(p) for p in e.diff],
-                     *_decayed(e, "xi", lazy), e.R]
-                    for label, gn in content.nodes.items() for e in gn.D.values()]
+                     *_decayed(e, "xi"), e.R]
+                    for label, gn in graph.nodes.items() for e in gn.D.values()]
             nodes.append(record)
-            stack.append((len(nodes) - 1, edge.child))
+            stack.append((len(nodes) - 1, child))
     variables = None if f.variables is None else [_variable_data(v) for v in f.variables]
     return {"settings": f.settings.to_dict(), "mode": f.mode, "decay": f.decay,
-            "variables": variables, "n_variables": f.n_variables, "clock": _clocks(f),
+            "variables": variables, "n_variables": f.n_variables, "clock": f.clock,
             "nodes": nodes}
-
-
-def _link_id(ids: dict[StoredValue, int], link: object) -> int:
-    if link not in ids:  # every link is an ancestor's item, written before
-        raise SerializeError(f"cannot save: an entry links to {link!r}, which is not stored")
-    return ids[link]
 
 
 def _variable_data(var: Any) -> Data:
@@ -298,8 +285,7 @@ def _field(data: Any, name: str, kind: type | tuple[type, ...], where: str) -> A
 
 
 def _read_state(value: Any, where: str) -> tuple[int, ...]:
-    if not isinstance(value, list) or not all(
-            isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in value):
+    if not isinstance(value, list) or not all(is_int(v) and v >= 0 for v in value):
         raise SerializeError(f"{where}: state {value!r} is not a list of value indices")
     return tuple(value)
 
@@ -320,8 +306,8 @@ def _read_qtable(data: Data) -> QTable:
         if not isinstance(row, list) or len(row) != 2:
             raise SerializeError(f"{where}: expected [state, values], got {row!r}")
         state, values = _read_state(row[0], where), row[1]
-        if not isinstance(values, list) or len(values) != Q.n_actions or not all(
-                isinstance(q, (int, float)) and not isinstance(q, bool) for q in values):
+        if not isinstance(values, list) or len(values) != Q.n_actions \
+                or not all(is_real(q) for q in values):
             raise SerializeError(f"{where}: expected {Q.n_actions} numbers, got {values!r}")
         if state in Q:
             raise SerializeError(f"{where}: state {state} appears twice")
@@ -341,52 +327,17 @@ def _read_qlearning(data: Data) -> QLearning:
     return learner
 
 
-class _Values:
-    """Writes stored psi / xi values back: plainly (eager) or with their stamps (lazy)."""
+def _width(lazy: bool) -> int:
+    """Fields of one stored psi or xi: the value, and its stamp when lazy."""
+    return 2 if lazy else 1
 
-    def __init__(self, structure: ExtendedSequenceTree | FactoredEST, data: Data,
-                 where: str) -> None:
-        self.lazy = structure.decay == "lazy"
-        clock = _field(data, "clock", (dict, type(None)), where)
-        if self.lazy:
-            self.now = {name: _field(clock, name, int, f"{where} clock") for name in ("psi", "xi")}
-            for name in ("psi", "xi"):
-                self.clock(structure, name).now = self.now[name]
-        elif clock is not None:
-            raise SerializeError(f"{where}: an eager structure has no clock, got {clock!r}")
 
-    @staticmethod
-    def clock(structure: ExtendedSequenceTree | FactoredEST, name: str) -> LazyDecay:
-        return structure._psi if name == "psi" else structure._xi
-
-    def width(self) -> int:
-        """Fields of one stored value: value, and stamp when lazy."""
-        return 2 if self.lazy else 1
-
-    def write(self, structure: ExtendedSequenceTree | FactoredEST, item: Any, name: str,
-              fields: Sequence[Any], where: str) -> None:
-        """Set ``item.<name>`` from ``fields`` (``[value]`` or ``[raw value, stamp]``)."""
-        if len(fields) != self.width():
-            raise SerializeError(f"{where}: {name} {list(fields)!r} does not have "
-                                 f"{self.width()} fields")
-        value = fields[0]
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise SerializeError(f"{where}: {name} {value!r} is not a number")
-        if not self.lazy:
-            setattr(item, name, float(value))
-            return
-        stamp, clock = fields[1], self.clock(structure, name)
-        if isinstance(stamp, bool) or not isinstance(stamp, int) or not 0 <= stamp <= clock.now:
-            raise SerializeError(f"{where}: stamp {stamp!r} is not an update count in "
-                                 f"[0, {clock.now}]")
-        expiry = clock.expiry(float(value), stamp)
-        if expiry is not None and expiry <= clock.now:
-            raise SerializeError(f"{where}: {name} {value!r} written at update {stamp} "
-                                 f"would have been pruned by update {expiry}")
-        # the descriptor stamps a write with the clock's count: write it at `stamp`
-        clock.now = stamp
-        setattr(item, name, float(value))
-        clock.now = self.now[name]
+def _saved(fields: Any, name: str, lazy: bool, where: str) -> Saved:
+    """A stored psi or xi: ``[value]`` (eager) or ``[raw value, stamp]`` (lazy)."""
+    width = _width(lazy)
+    if not isinstance(fields, list) or len(fields) != width:
+        raise SerializeError(f"{where}: {name} {fields!r} does not have {width} fields")
+    return Saved(*fields)
 
 
 def _rows(record: Data, name: str, width: int, where: str) -> list[list[Any]]:
@@ -398,44 +349,59 @@ def _rows(record: Data, name: str, width: int, where: str) -> list[list[Any]]:
 
 
 def _walk(data: Data, where: str, root: Any, attach: Callable[[Any, Data, str], Any]) -> None:
-    """Rebuild the flat node list: ``attach(parent, record, where)`` returns the new node."""
+    """Rebuild the flat node list: ``attach(parent, record, where)`` returns the new node.
+
+    A structure refusing a part (a repeated action, a stamp that does not fit, ...) is
+    reported with the node it was read from.
+    """
     made = [root]  # made[i + 1] is node i
     for i, record in enumerate(_field(data, "nodes", list, where)):
         at = f"{where} node {i}"
         parent = _field(record, "parent", int, at)
         if not -1 <= parent < i:
             raise SerializeError(f"{at}: parent {parent} is not an earlier node or -1")
-        made.append(attach(made[parent + 1], record, at))
+        with _located(at):
+            made.append(attach(made[parent + 1], record, at))
+
+
+@contextmanager
+def _located(where: str) -> Iterator[None]:
+    """Report a part the structure refuses as a SerializeError naming where it was read."""
+    try:
+        yield
+    except SerializeError:
+        raise
+    except FestError as error:
+        raise SerializeError(f"{where}: {error}") from error
+
+
+def _restore_clock(structure: ExtendedSequenceTree | FactoredEST, data: Data,
+                   where: str) -> None:
+    clock = _field(data, "clock", (dict, type(None)), where)
+    with _located(where):
+        structure.restore_clock(clock)
 
 
 def _read_est(data: Data) -> ExtendedSequenceTree:
     where = "fest.structures.est"
     est = ExtendedSequenceTree(_read_settings(data, where), _field(data, "decay", str, where))
-    values = _Values(est, data, where)
+    _restore_clock(est, data, where)
+    lazy = est.decay == "lazy"
 
     def attach(parent: Any, record: Data, at: str) -> Any:
-        action = _field(record, "action", int, at)
-        if action in parent.children:
-            raise SerializeError(f"{at}: action {action} appears twice under one node")
-        node = est._new_child(parent, action)
-        values.write(est, parent.children[action], "psi", _field(record, "psi", list, at), at)
-        for row in _rows(record, "continuation", 2 + values.width(), at):
-            state = _read_state(row[0], at)
-            if state in node.continuation:
-                raise SerializeError(f"{at}: state {state} appears twice in a continuation")
-            R = _number(row[-1], at)
-            node.continuation[state] = entry = est._new_tuple(node, state, R)
-            values.write(est, entry, "xi", row[1:-1], at)
-        if not node.continuation:
-            raise SerializeError(f"{at}: a node without continuation is never stored")
-        return node
+        continuation = [(_read_state(row[0], at), _saved(row[1:-1], "xi", lazy, at),
+                         _number(row[-1], at))
+                        for row in _rows(record, "continuation", 2 + _width(lazy), at)]
+        return est.restore_child(parent, _field(record, "action", int, at),
+                                 _saved(_field(record, "psi", list, at), "psi", lazy, at),
+                                 continuation)
 
     _walk(data, where, est.root, attach)
     return est
 
 
 def _number(value: Any, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    if not is_real(value):
         raise SerializeError(f"{where}: R {value!r} is not a number")
     return float(value)
 
@@ -448,12 +414,10 @@ def _read_fest(data: Data) -> FactoredEST:
                               tuple(_field(v, "values", list, f"{where} variable")))
                      for v in variables]
     f = FactoredEST(_read_settings(data, where), mode=_field(data, "mode", str, where),
-                    variables=variables, decay=_field(data, "decay", str, where))
-    f.n_variables = _field(data, "n_variables", (int, type(None)), where)
-    if variables is not None and f.n_variables != len(variables):
-        raise SerializeError(f"{where}: n_variables {f.n_variables} is not the number of "
-                             f"variables {len(variables)}")
-    values = _Values(f, data, where)
+                    variables=variables, decay=_field(data, "decay", str, where),
+                    n_variables=_field(data, "n_variables", (int, type(None)), where))
+    _restore_clock(f, data, where)
+    lazy = f.decay == "lazy"
     items: list[StoredValue] = []  # by id
 
     def new_id(value: Any, at: str) -> None:
@@ -462,60 +426,36 @@ def _read_fest(data: Data) -> FactoredEST:
 
     def attach(parent: Any, record: Data, at: str) -> Any:
         action = _field(record, "action", int, at)
-        if action in parent.children:
-            raise SerializeError(f"{at}: action {action} appears twice under one node")
-        tree = parent is f.root
-        if tree and f.n_variables is None:
-            raise SerializeError(f"{at}: a decision tree needs n_variables")
-        edge = parent.children[action] = f._new_edge(parent, action, tree=tree)
-        values.write(f, edge, "psi", _field(record, "psi", list, at), at)
-        content = edge.child.content
-        if tree:
-            for row in _rows(record, "leaves", 3 + values.width(), at):
+        psi = _saved(_field(record, "psi", list, at), "psi", lazy, at)
+        if parent is f.root:
+            node: TreeNode | DiffNode = f.restore_tree(action, psi)
+            for row in _rows(record, "leaves", 3 + _width(lazy), at):
                 new_id(row[0], at)
-                state = f._check_state(_read_state(row[1], at))
-                if content.lookup(state) is not None:
-                    raise SerializeError(f"{at}: leaf {state} appears twice")
-                leaf = content.insert(state, _number(row[-1], at), f.settings.alpha)
-                values.write(f, leaf, "xi", row[2:-1], at)
-                items.append(leaf)
+                items.append(f.restore_leaf(node, _read_state(row[1], at),
+                                            _number(row[-1], at),
+                                            _saved(row[2:-1], "xi", lazy, at)))
         else:
-            _read_graph(f, content, record, values, items, new_id, at)
-        if edge.child.is_empty():
+            links = {tuple(label): [tuple(t) for t in out]
+                     for label, out in _rows(record, "graph_nodes", 2, at)}
+            node = f.restore_graph(parent, action, psi, links)
+            _read_entries(f, node, record, lazy, items, new_id, at)
+        if node.is_empty():
             raise SerializeError(f"{at}: a node that stores no state is never stored")
-        return edge.child
+        return node
 
     _walk(data, where, f.root, attach)
     return f
 
 
-def _read_graph(f: FactoredEST, graph: DifferenceGraph, record: Data, values: _Values,
-                items: list[StoredValue], new_id: Callable[[Any, str], None], at: str) -> None:
-    """Graph nodes with their links, then entries keyed as :meth:`DifferenceGraph.add` keys."""
-    for label, out in _rows(record, "graph_nodes", 2, at):
-        graph.nodes[tuple(label)] = node = GraphNode(tuple(label))
-        node.out = {tuple(t) for t in out}
-    if any(not n.out <= graph.nodes.keys() for n in graph.nodes.values()):
-        raise SerializeError(f"{at}: a graph link leads to a node that is not stored")
-    for row in _rows(record, "entries", 5 + values.width(), at):
+def _read_entries(f: FactoredEST, node: DiffNode, record: Data, lazy: bool,
+                  items: list[StoredValue], new_id: Callable[[Any, str], None],
+                  at: str) -> None:
+    """The entries of a graph, each linked to a leaf or entry read before it."""
+    for row in _rows(record, "entries", 5 + _width(lazy), at):
         new_id(row[0], at)
         label, link_id, diff = tuple(row[1]), row[2], row[3]
-        node = graph.nodes.get(label)
-        if node is None:
-            raise SerializeError(f"{at}: entry {row[0]} sits in graph node {label}, not stored")
-        if isinstance(link_id, bool) or not isinstance(link_id, int) \
-                or not 0 <= link_id < len(items):
+        if not is_int(link_id) or not 0 <= link_id < len(items):
             raise SerializeError(f"{at}: entry {row[0]} links to {link_id!r}, not an earlier id")
         key = None if diff is None else tuple(tuple(p) for p in diff)
-        if (key is None) != (f.mode == "thesis"):
-            raise SerializeError(f"{at}: entry {row[0]} has diff {diff!r}, wrong for mode "
-                                 f"{f.mode!r}")
-        link = items[link_id]
-        if (link, key) in node.D:
-            raise SerializeError(f"{at}: entry {row[0]} repeats a key of node {label}")
-        entry = node.D[(link, key)] = graph.new_entry(link, _number(row[-1], at), key)
-        values.write(f, entry, "xi", row[4:-1], at)
-        if values.lazy:  # the bookkeeping FactoredEST.add_history does for a new entry
-            entry.label = label
-            f._dependents.setdefault(link, {})[entry] = None
-        items.append(entry)
+        items.append(f.restore_entry(node, label, items[link_id], key, _number(row[-1], at),
+                                     _saved(row[4:-1], "xi", lazy, at)))

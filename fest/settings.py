@@ -7,12 +7,15 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
+from fest.checks import check_int, is_real
 from fest.errors import InvalidSettingsError
 
 __all__ = ["DECAY_SCHEDULES", "READINGS", "Settings"]
 
-#: When psi/xi are decayed (THESIS-NOTES item 1): once per tree update, as Alg. 5 reads
-#: ("episode"), or after every added probable history ("history").
+#: When psi/xi are decayed: once per tree update, as Alg. 5 reads ("episode"), or after every
+#: added probable history ("history"); see docs/ambiguities.md#decay-frequency.
 DECAY_SCHEDULES = ("episode", "history")
 
 
@@ -38,7 +41,7 @@ class Settings:
         Eligibilities below these (>= 0) are pruned.
     decay_every : {"episode", "history"}
         "episode": decay once per tree update, as Alg. 5 is written; "history": decay
-        after each added probable history (THESIS-NOTES item 1).
+        after each added probable history (docs/ambiguities.md#decay-frequency).
     max_steps : int
         Steps after which an episode is truncated (>= 1). A truncated episode is
         reported and not added to the tree.
@@ -76,8 +79,10 @@ class Settings:
         for name in ("alpha", "gamma", "lambda_", "epsilon", "psi_decay", "xi_decay",
                      "psi_threshold", "xi_threshold"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
+            if not is_real(value) or math.isnan(value):
                 raise InvalidSettingsError(f"{name} must be a number, got {value!r}")
+            if isinstance(value, np.generic):  # a Python number keeps to_dict JSON-ready
+                object.__setattr__(self, name, value.item())
         _check_range("alpha", self.alpha, 0.0, 1.0, low_open=True)
         _check_range("gamma", self.gamma, 0.0, 1.0)
         _check_range("lambda_", self.lambda_, 0.0, 1.0)
@@ -89,9 +94,7 @@ class Settings:
         if self.decay_every not in DECAY_SCHEDULES:
             raise InvalidSettingsError(
                 f"decay_every must be one of {DECAY_SCHEDULES}, got {self.decay_every!r}")
-        if isinstance(self.max_steps, bool) or not isinstance(self.max_steps, int) \
-                or self.max_steps < 1:
-            raise InvalidSettingsError(f"max_steps must be an integer >= 1, got {self.max_steps!r}")
+        object.__setattr__(self, "max_steps", check_int("max_steps", self.max_steps, minimum=1))
 
     def replace(self, **changes: Any) -> Settings:
         """Return a copy with ``changes`` applied (validated again).
@@ -120,12 +123,12 @@ def _check_range(name: str, value: float, low: float, high: float, low_open: boo
         raise InvalidSettingsError(f"{name} must be in {bracket}{low:g}, {high:g}], got {value!r}")
 
 
-#: The two readings of Table 4.1 that the reproduction runs side by side (THESIS-NOTES 1, 3):
+#: The two readings of Table 4.1 that the reproduction runs side by side:
 #: "literal" is Table 4.1 as printed with Alg. 5's once-per-episode decay; "working" is one-step
 #: Q-learning (Alg. 3, lambda 0) with decay after every added probable history, the reading under
 #: which the thesis' size curves (pruning from about episode 5) appear. With lambda 0.9 the zero
 #: value of a move into a wall outlives the penalties that traces spread over the other moves, and
-#: taxi episodes mostly hit max_steps (see docs/ambiguities.md).
+#: taxi episodes mostly hit max_steps (see docs/ambiguities.md#readings).
 READINGS: dict[str, Settings] = {
     "literal": Settings(),
     "working": Settings(lambda_=0.0, decay_every="history"),

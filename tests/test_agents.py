@@ -83,8 +83,9 @@ def replayed_q(env_actions, states, rewards, s):
 
 
 def test_following_a_sequence_no_exploration_and_same_step_fallback():
-    """Even with epsilon = 1 the active sequence is followed (THESIS-NOTES 5); when the
-    cursor has no child the agent chooses in the same step; Q learns from every step."""
+    """Even with epsilon = 1 the active sequence is followed (docs/ambiguities.md#learning-loop);
+    when the cursor has no child the agent chooses in the same step; Q learns from every
+    step."""
     s = Settings(epsilon=1.0, alpha=0.5, lambda_=0.9, max_steps=500)
     env = Corridor()
     script = [2, 0, 2, 2]  # stay, left, stay, stay: what epsilon = 1 would rarely do

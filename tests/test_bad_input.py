@@ -23,7 +23,8 @@ import pytest
 
 import fest
 from fest import errors
-from fest.cli import UsageError, draw, main
+from fest.cli import main
+from fest.errors import UsageError
 from fest.experiments import results
 from fest.experiments import runs as experiments
 from fest.learning import policies
@@ -35,6 +36,7 @@ from fest.structures.est import ExtendedSequenceTree, update_tree
 from fest.structures.factored_est import FactoredEST
 from fest.structures.history import History, history_diff, probable_histories, state_diff
 from fest.teaching import classroom, plotting
+from fest.teaching.drawings import draw
 from fest.teaching.widgets import draw_episode_frame, play_actions, plot_settings_run
 
 FEST_DIR = Path(fest.__file__).resolve().parent
@@ -354,7 +356,6 @@ USAGE = [
     (["run", "taxi", "q", "--seed", "-1"], "--seed: must be an integer >= 0, got '-1'"),
     (["run", "taxi", "q", "--reading", "fancy"], "'fancy'"),
     (["run", "taxi", "q", "--max-steps", "0"], "--max-steps: must be an integer >= 1"),
-    (["run", "taxi", "q", "--out", "no/such/folder/x.csv"], "'no/such/folder/x.csv'"),
     (["reproduce", "--domains", "tax"], "'tax'"),
     (["reproduce", "--readings", "fancy"], "'fancy'"),
     (["reproduce", "--runs", "0"], "--runs: must be an integer >= 1, got '0'"),
@@ -365,7 +366,6 @@ USAGE = [
     (["bench", "--seed", "-1"], "--seed: must be an integer >= 0, got '-1'"),
     (["bench", "--only", "nosuch"], "'nosuch'"),
     (["draw", "nosuch", "example", "x.png"], "'nosuch'"),
-    (["draw", "dbn", "coffee", "Fly", "x.png"], "'Fly'"),
     (["exercises", "check", "--timeout", "0", "x.ipynb"], "--timeout: must be an integer >= 1"),
     (["exercises"], "COMMAND"),
 ]
@@ -389,10 +389,73 @@ def test_bad_file_content_exits_1_naming_the_file(tmp_path: Path,
     broken = tmp_path / "broken.ipynb"
     broken.write_text("{not json")
     for argv in (["exercises", "check", str(broken)],
-                 ["exercises", "export", str(broken), str(tmp_path / "out")],
-                 ["exercises", "check", str(tmp_path / "nosuch.ipynb")]):
+                 ["exercises", "export", str(broken), str(tmp_path / "out")]):
         assert main(argv) == 1
         err = capsys.readouterr().err
         assert err.startswith(f"fest {' '.join(argv[:2])}: error: '{tmp_path}") \
             and "Traceback" not in err, err
     assert not (tmp_path / "out").exists()
+
+
+def _after_parsing(argv: list[str], capsys: pytest.CaptureFixture[str]) -> str:
+    """A user error found once the arguments are parsed: exit 2 and one line, no traceback."""
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"fest {argv[0]}") and err.count("\n") == 1 \
+        and "Traceback" not in err, err
+    return err
+
+
+def test_draw_into_a_missing_folder_exits_2(capsys: pytest.CaptureFixture[str]) -> None:
+    err = _after_parsing(["draw", "mdp", "example", "/nonexistent/m.png"], capsys)
+    assert "'/nonexistent/m.png'" in err and "'/nonexistent' does not exist" in err
+
+
+def test_run_into_a_missing_folder_exits_2_before_any_work(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.chdir(tmp_path)
+    err = _after_parsing(["run", "taxi", "q", "--out", "no/such/folder/x.csv"], capsys)
+    assert "'no/such/folder/x.csv'" in err and "'no/such/folder' does not exist" in err
+    assert capsys.readouterr().out == "" and list(tmp_path.iterdir()) == []
+
+
+def test_draw_of_an_unknown_action_exits_2(tmp_path: Path,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    err = _after_parsing(["draw", "dbn", "coffee", "Fly", str(tmp_path / "x.png")], capsys)
+    assert "'Fly'" in err and list(tmp_path.iterdir()) == []
+
+
+def test_draw_under_a_file_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "file").write_text("x")
+    err = _after_parsing(["draw", "mdp", "example", str(tmp_path / "file" / "m.png")], capsys)
+    assert "does not exist" in err and not (tmp_path / "m.png").exists()
+
+
+@pytest.mark.parametrize("name", ["nosuch.ipynb", "notes.txt", "empty-folder"])
+def test_exercises_check_of_a_non_notebook_exits_2(name: str, tmp_path: Path,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    path = tmp_path / name
+    if name == "notes.txt":
+        path.write_text("not a notebook")
+    elif name == "empty-folder":
+        path.mkdir()
+    err = _after_parsing(["exercises", "check", str(path)], capsys)
+    assert f"'{path}'" in err and "is not a notebook" in err
+
+
+def test_from_results_of_a_missing_folder_exits_2_before_any_work(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    missing = tmp_path / "nosuch"
+    err = _after_parsing(["reproduce", "--quick", "--from-results", "--out", str(missing),
+                          "--figures", str(tmp_path / "f")], capsys)
+    assert f"'{missing}' does not exist" in err
+    assert list(tmp_path.iterdir()) == []  # not even the value-iteration summary
+
+
+@pytest.mark.parametrize("smooth", ["-3", "0"])
+def test_negative_smooth_exits_2(smooth: str, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        main(["reproduce", "--smooth", smooth])
+    assert exit_info.value.code == 2
+    assert "--smooth: must be an integer >= 1" in capsys.readouterr().err

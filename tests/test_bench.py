@@ -1,31 +1,43 @@
-"""`fest bench` (fest/commands/bench.py): the quick run's schema and numbers, and the ratio logic.
+"""`fest bench`: the quick run's schema and numbers, the goals, and the timing harness.
 
-No test asserts a speed: timings are either from a fake clock (exact) or compared as a ratio of
-two workloads with a known relative cost, with a tolerant bound.
+No test asserts a speed: a timing is either from a fake clock (exact) or only checked to be a
+finite number consistent with the others.
 """
 
 import argparse
+import gc
 import json
 import math
-import time
+import sys
 
 import numpy as np
 import pytest
 
 import fest
 from fest.commands import bench
-from fest.errors import InvalidSettingsError
+from fest.domains.taxi import gym_to_xy
+from fest.errors import InvalidSettingsError, UnknownNameError
+from fest.experiments import benchmarks, timing
+from fest.experiments import benchmarks_structures as structures
+from fest.experiments import benchmarks_throughput as throughput
+from fest.experiments.benchmarks_base import Config, Goal
+from fest.models.dp import policy_iteration
+from fest.settings import Settings
+from fest.structures.decay import DECAYS
+from fest.structures.est import ExtendedSequenceTree, update_tree
 
-#: Ratio fields that may be None, and when (the module docstring says so).
-MAY_BE_NONE = {"lazy_decay": "no lazy decay yet", "env_steps": "gymnasium missing",
-               "value_iteration": "pymdptoolbox missing"}
+#: Values that may be None, and why: the optional libraries, and q has no structure to decay.
+MAY_BE_NONE = {("env_steps", "ratio"): "gymnasium missing",
+               ("env_steps", "gymnasium_steps_per_second"): "gymnasium missing",
+               ("value_iteration", "ratio"): "pymdptoolbox missing",
+               ("agent_episodes", "q", "decay"): "q has no structure"}
 
 
 @pytest.fixture(scope="module")
 def quick(tmp_path_factory):
     out = tmp_path_factory.mktemp("bench") / "bench.json"
     lines: list[str] = []
-    results = bench.run_bench(bench.Config.quick(), out=out, echo=lines.append)
+    results = bench.run_and_print(Config.quick(), out=out, echo=lines.append)
     return results, lines, out
 
 
@@ -37,37 +49,40 @@ def _leaves(tree, path=()):
         yield path, tree
 
 
+@pytest.mark.slow
 def test_quick_run_has_every_figure_with_finite_numbers(quick):
     results, lines, _ = quick
-    assert tuple(results["figures"]) == bench.FIGURES
-    lazy_exists = any("lazy" in bench.decay_modes(cls)
-                      for cls, _ in bench._structures(None).values())
+    assert tuple(results["figures"]) == benchmarks.FIGURES
     for path, value in _leaves(results["figures"]):
         if value is None:
-            # only the documented n/a ratios (and their lazy seconds) may be missing
-            assert path[0] in MAY_BE_NONE, path
-            if path[0] == "lazy_decay":
-                assert not lazy_exists and path[-1] in ("ratio", "lazy_seconds"), path
+            assert path in MAY_BE_NONE, path
             continue
         if isinstance(value, (int, float)) and not isinstance(value, bool):
             assert math.isfinite(value), (path, value)
             assert value >= 0, (path, value)
-    for row in results["figures"]["update_time"].values():
-        assert row["ratio"] > 0 and row["seconds_a"] > 0 and row["seconds_b"] > 0
-    # one printed line per figure, numbered as in the issue, after the two header lines
+    # one printed line per figure, in order, after the two header lines, each with its goal
     assert lines[0].startswith("machine: ") and "numpy" in lines[0]
-    starts = [line.split()[0] for line in lines[2:2 + len(bench.FIGURES)]]
-    assert starts == ["1", "2", "3", "4", "5", "6", "memory:"]
-    if not lazy_exists:
-        assert "n/a (no lazy decay yet)" in lines[3]
+    figure_lines = lines[2:2 + len(benchmarks.FIGURES)]
+    for key, line in zip(benchmarks.FIGURES, figure_lines, strict=True):
+        goal = benchmarks.GOALS[key]
+        verdict = results["goals"][key]
+        if goal is None:
+            assert line.startswith(f"{benchmarks.TITLES[key]} (no goal): "), line
+            assert verdict == {"goal": None, "met": None}
+        else:
+            met = {True: "met", False: "missed", None: "n/a"}[verdict["met"]]
+            assert line.startswith(f"{benchmarks.TITLES[key]} (goal {goal.text}: {met}): "), line
+            assert verdict == {"goal": goal.text, "met": goal.met(results["figures"][key])}
+    assert [line.split()[0] for line in figure_lines] == ["1", "2", "3", "4", "5", "6", "memory"]
 
 
+@pytest.mark.slow
 def test_json_file_schema(quick):
-    results, _, out = quick
+    results, lines, out = quick
     written = json.loads(out.read_text())
     assert written == json.loads(json.dumps(results))
     assert set(written) >= {"machine", "config", "learner_settings", "figures", "failures",
-                            "figure_seconds", "bench_seconds", "profile"}
+                            "goals", "figure_seconds", "bench_seconds", "profile"}
     assert written["failures"] == {}
     assert written["config"]["decay"] == "auto"
     machine = written["machine"]
@@ -75,8 +90,8 @@ def test_json_file_schema(quick):
         assert machine[key], key
     assert machine["numpy"] == np.__version__
     assert written["learner_settings"]["lambda_"] == 0.0
-    assert written["config"]["repeats"] >= bench.MIN_REPEATS
-    assert set(written["figure_seconds"]) == set(bench.FIGURES)
+    assert written["config"]["repeats"] >= timing.MIN_REPEATS
+    assert set(written["figure_seconds"]) == set(written["goals"]) == set(benchmarks.FIGURES)
     figures = written["figures"]
     assert set(figures["update_time"]) == {"taxi/episode", "taxi/history", "room/episode",
                                            "room/history"}
@@ -85,43 +100,46 @@ def test_json_file_schema(quick):
     assert set(figures["memory"]) == {"none", "q", "est", "fest"}
     profile = open(written["profile"]).read()
     assert profile.count("=== ") == 8 and "cumulative" in profile
+    assert lines[-1] == f"wrote {out} and {written['profile']} in {results['bench_seconds']:.0f} s"
 
 
+@pytest.mark.slow
 def test_figure_values_are_consistent(quick):
     figures = quick[0]["figures"]
     for row in figures["size_distractors"].values():
         assert row["ratio_units"] == pytest.approx(row["est_units"] / row["fest_units"])
         assert row["ratio_bytes"] == pytest.approx(row["est_bytes"] / row["fest_bytes"])
-        for name, (cls, _) in bench._structures(None).items():
+        for name in ("est", "fest"):
             # the size after the last episode is the final size; one entry per episode
             assert len(row[f"{name}_growth"]) == row["episodes"]
             assert row[f"{name}_growth"][-1] == row[f"{name}_units"]
-            for decay in bench._timed_modes(cls, "auto"):
+            for decay in DECAYS:
                 update = row["update"][f"{name}/{decay}"]
                 assert len(update["episode_seconds"]) == row["episodes"]
                 # medians per episode and of the total come from the same laps
-                assert 0 < max(update["episode_seconds"]) <= update["seconds"]
-    sizes = bench.Config.quick().lazy_sizes
+                assert max(update["episode_seconds"]) <= update["seconds"]
     for name in ("est", "fest"):
-        for target in sizes:
+        for target in Config.quick().lazy_sizes:
             assert figures["lazy_decay"][f"{name}/{target}"]["size"] >= target
     vi = figures["value_iteration"]
     if vi["ratio"] is not None:
         assert vi["fest_error"] <= vi["target_error"] and vi["pymdptoolbox_error"] <= 1e-6
-    for row in figures["agent_episodes"].values():
+    for m, row in figures["agent_episodes"].items():
         assert row["episodes_per_second"] == pytest.approx(row["episodes"] / row["seconds"])
+        assert row["decay"] == (None if m == "q" else "eager")  # the constructors' default
     # figure 1 compares each structure at the faster of the decays it timed
     for row in figures["update_time"].values():
         for name, seconds in (("fest", row["seconds_a"]), ("est", row["seconds_b"])):
             timed = {k: v for k, v in row["seconds"].items() if k.startswith(f"{name}/")}
-            cls = bench._structures(None)[name][0]
-            assert set(timed) == {f"{name}/{d}" for d in bench.decay_modes(cls)}
+            assert set(timed) == {f"{name}/{d}" for d in DECAYS}
             assert seconds == timed[f"{name}/{row['decay'][name]}"] == min(timed.values())
-    # the episode-wise schedule decays fewer times than the history-wise one on the same work
+    # both schedules replay the same recorded episodes
     for domain in ("taxi", "room"):
         cases = figures["update_time"]
         assert cases[f"{domain}/episode"]["steps"] == cases[f"{domain}/history"]["steps"]
 
+
+# --- the harness ------------------------------------------------------------------------------
 
 def test_interleaved_rotates_the_order_and_times_only_the_call():
     order = []
@@ -131,10 +149,38 @@ def test_interleaved_rotates_the_order_and_times_only_the_call():
         now[0] += 100.0  # preparing the work is not timed
         return lambda: (order.append(name), now.__setitem__(0, now[0] + cost))
 
-    times = bench.interleaved({"a": lambda: maker("a", 1.0), "b": lambda: maker("b", 3.0),
-                               "c": lambda: maker("c", 2.0)}, 4, clock=lambda: now[0])
+    times = timing.interleaved({"a": lambda: maker("a", 1.0), "b": lambda: maker("b", 3.0),
+                                "c": lambda: maker("c", 2.0)}, 4, clock=lambda: now[0])
     assert times == {"a": [1.0] * 4, "b": [3.0] * 4, "c": [2.0] * 4}
     assert order == list("abc" "bca" "cab" "abc")
+
+
+def test_interleaved_freezes_the_collector_while_timing_and_restores_it():
+    seen = []
+
+    def call():
+        seen.append((gc.get_freeze_count() > 0, gc.isenabled()))
+
+    enabled = gc.isenabled()
+    assert gc.get_freeze_count() == 0
+    timing.interleaved({"a": lambda: call}, 2)
+    assert seen == [(True, enabled)] * 2
+    assert gc.get_freeze_count() == 0 and gc.isenabled() == enabled
+
+    def broken():
+        raise RuntimeError("broken work")
+
+    with pytest.raises(RuntimeError, match="broken work"):
+        timing.interleaved({"a": lambda: broken}, 1)
+    assert gc.get_freeze_count() == 0 and gc.isenabled() == enabled
+    # a freeze made by the caller is left as it was
+    gc.freeze()
+    try:
+        frozen = gc.get_freeze_count()
+        timing.interleaved({"a": lambda: call}, 1)
+        assert gc.get_freeze_count() == frozen
+    finally:
+        gc.unfreeze()
 
 
 def test_paired_ratio_is_the_median_of_paired_ratios():
@@ -142,54 +188,110 @@ def test_paired_ratio_is_the_median_of_paired_ratios():
     den = rng.uniform(1, 2, size=9)
     num = 2.0 * den
     num[3] *= 50  # one disturbed repetition does not move the median
-    assert bench.paired_ratio(num, den) == pytest.approx(2.0)
+    assert timing.paired_ratio(num, den) == pytest.approx(2.0)
     # pairing matters: a slow moment hits both members of a pair
-    assert bench.paired_ratio([2, 20, 200], [1, 10, 100]) == 2.0
+    assert timing.paired_ratio([2, 20, 200], [1, 10, 100]) == 2.0
     with pytest.raises(InvalidSettingsError, match="equally long"):
-        bench.paired_ratio([1.0], [1.0, 2.0])
+        timing.paired_ratio([1.0], [1.0, 2.0])
     with pytest.raises(InvalidSettingsError, match="positive"):
-        bench.paired_ratio([1.0], [0.0])
+        timing.paired_ratio([1.0], [0.0])
 
 
-def _work(n):
-    total = 0
-    for i in range(n):
-        total += i * i
-    return total
-
-
-def test_compare_measures_a_known_relative_cost():
-    # b does twice the work of a: the measured ratio (not a speed) is about 2
-    n = 200_000
-    start = time.perf_counter()
-    _work(n)
-    if time.perf_counter() - start < 1e-3:
-        n *= 10
-    result = bench.compare(lambda: lambda: _work(2 * n), lambda: lambda: _work(n), 7)
-    assert 1.3 < result.ratio < 3.0
+def test_compare_is_a_over_b_with_the_median_seconds():
     fake = [0.0]
-    tick = lambda units: lambda: lambda: fake.__setitem__(0, fake[0] + units)  # noqa: E731
-    exact = bench.compare(tick(1.0), tick(4.0), 5, clock=lambda: fake[0])
-    assert (exact.ratio, exact.seconds_a, exact.seconds_b) == (0.25, 1.0, 4.0)
+    costs = iter([1.0, 4.0, 1.0, 8.0, 3.0, 4.0, 1.0, 2.0, 1.0, 4.0])
 
+    def tick():
+        return lambda: fake.__setitem__(0, fake[0] + next(costs))
+
+    # the order rotates (b first in repetitions 1 and 3), so the costs fall as follows
+    result = timing.compare(tick, tick, 5, clock=lambda: fake[0])
+    a, b = [1.0, 8.0, 3.0, 2.0, 1.0], [4.0, 1.0, 4.0, 1.0, 4.0]
+    # the median of the paired ratios, not the ratio of the medians (2 / 4)
+    assert result.ratio == 0.75
+    assert result.ratio == float(np.median(np.divide(a, b)))
+    assert (result.seconds_a, result.seconds_b) == (float(np.median(a)), float(np.median(b)))
+    assert result.to_dict() == {"ratio": result.ratio, "seconds_a": result.seconds_a,
+                                "seconds_b": result.seconds_b}
+
+
+def test_deep_sizeof_counts_shared_objects_once_and_skips_types():
+    class Slotted:
+        __slots__ = ("a", "b")
+
+        def __init__(self, a, b):
+            self.a, self.b = a, b
+
+    shared = [1.5]
+    obj = Slotted(shared, shared)
+    expected = sys.getsizeof(obj) + sys.getsizeof(shared) + sys.getsizeof(1.5)
+    assert timing.deep_sizeof(obj) == expected
+    assert timing.deep_sizeof({"k": shared}) == (sys.getsizeof({"k": shared})
+                                                 + sys.getsizeof("k") + sys.getsizeof(shared)
+                                                 + sys.getsizeof(1.5))
+    assert timing.deep_sizeof([shared], skip=(list,)) == 0
+
+
+def test_harness_validation():
+    with pytest.raises(InvalidSettingsError, match="at least one"):
+        timing.interleaved({}, 5)
+    with pytest.raises(InvalidSettingsError, match="repeats must be an integer >= 1, got 0"):
+        timing.interleaved({"a": lambda: lambda: None}, 0)
+
+
+# --- goals ------------------------------------------------------------------------------------
+
+def test_goals_are_met_missed_or_not_applicable():
+    at_most = Goal("a/b", "<=", 1.6, lambda figure: figure)
+    assert at_most.text == "a/b <= 1.6"
+    assert at_most.met([1.0, 1.6]) is True and at_most.met([1.0, 1.7]) is False
+    assert at_most.met([1.0, None]) is None and at_most.met([]) is None
+    at_least = Goal("a/b", ">=", 1, lambda figure: figure)
+    assert at_least.met([1.0, 3.0]) is True and at_least.met([0.9]) is False
+    with pytest.raises(InvalidSettingsError, match="op must be"):
+        Goal("a/b", "<", 1, lambda figure: figure)
+    # lazy flat in size: lazy seconds at the largest size over those at the smallest
+    lazy = {"est/10": {"lazy_seconds": 1.0}, "est/1000": {"lazy_seconds": 3.0},
+            "est/100": {"lazy_seconds": 9.0}, "fest/10": {"lazy_seconds": 2.0},
+            "fest/1000": {"lazy_seconds": 2.0}}
+    assert structures._lazy_growth(lazy) == [3.0, 1.0]
+    assert structures.LAZY_DECAY_GOAL.met(lazy) is False
+    assert structures._lazy_growth({"est/1": {"lazy_seconds": None},
+                                    "est/2": {"lazy_seconds": None}}) == [None]
+    update = {"taxi/episode": {"ratio": 1.5}, "room/episode": {"ratio": 1.7}}
+    assert structures.UPDATE_TIME_GOAL.met(update) is False
+    assert throughput.VALUE_ITERATION_GOAL.met({"ratio": 0.4}) is True
+    assert throughput.ENV_STEPS_GOAL.met({"ratio": None}) is None
+    assert set(benchmarks.GOALS) == set(benchmarks.FIGURES)
+
+
+def test_printed_line_names_the_goal_and_verdict():
+    row = {"ratio": 0.5, "fest_steps_per_second": 10.0, "gymnasium_steps_per_second": 20.0}
+    for met, word in ((True, "met"), (False, "missed"), (None, "n/a")):
+        results = {"failures": {}, "figures": {"env_steps": row},
+                   "goals": {"env_steps": {"goal": "fest/gymnasium >= 1", "met": met}}}
+        assert bench._line("env_steps", results, Config.quick()) == (
+            f"{benchmarks.TITLES['env_steps']} (goal fest/gymnasium >= 1: {word}): 0.50x (10 vs "
+            "20 steps/s)")
+
+
+# --- the work the figures time ----------------------------------------------------------------
 
 def test_loosest_parameter_matches_a_linear_scan():
     exact = np.zeros(3)
     for scale in (1e2, 3.0, 1e-3, 1e-5):
         def solve(p, scale=scale):
             return np.full(3, scale * p)
-        brute = next(p for p in bench.VI_PARAMETERS
-                     if scale * p <= bench.VI_TARGET_ERROR)
-        assert bench._loosest(solve, exact) == (brute, pytest.approx(scale * brute))
+        brute = next(p for p in throughput.VI_PARAMETERS
+                     if scale * p <= throughput.VI_TARGET_ERROR)
+        assert throughput._loosest(solve, exact) == (brute, pytest.approx(scale * brute))
     with pytest.raises(InvalidSettingsError, match="no stopping parameter"):
-        bench._loosest(lambda p: np.ones(3), exact)
+        throughput._loosest(lambda p: np.ones(3), exact)
 
 
 def test_vi_mdp_is_solved_alike_by_both_libraries():
     mdptoolbox = pytest.importorskip("mdptoolbox.mdp")
-    from fest.models.dp import policy_iteration
-
-    mdp = bench._random_sparse_mdp(40, 3, 4, 0.95, np.random.default_rng(1))
+    mdp = throughput._random_sparse_mdp(40, 3, 4, 0.95, np.random.default_rng(1))
     assert mdp.terminal.tolist() == [False] * 39 + [True]
     # independent exact reference: solve the Bellman equation of every state's best action by
     # brute-force iteration to machine precision with numpy only
@@ -202,58 +304,23 @@ def test_vi_mdp_is_solved_alike_by_both_libraries():
     np.testing.assert_allclose(np.array(theirs.V), V, atol=1e-9)
 
 
-def test_deep_sizeof_counts_shared_objects_once_and_skips_types():
-    import sys
-
-    class Slotted:
-        __slots__ = ("a", "b")
-
-        def __init__(self, a, b):
-            self.a, self.b = a, b
-
-    shared = [1.5]
-    obj = Slotted(shared, shared)
-    expected = sys.getsizeof(obj) + sys.getsizeof(shared) + sys.getsizeof(1.5)
-    assert bench.deep_sizeof(obj) == expected
-    assert bench.deep_sizeof({"k": shared}) == (sys.getsizeof({"k": shared}) + sys.getsizeof("k")
-                                                + sys.getsizeof(shared) + sys.getsizeof(1.5))
-    assert bench.deep_sizeof([shared], skip=(list,)) == 0
-
-
-def test_decay_detection_by_signature():
-    class Eager:
-        def __init__(self, settings):
-            self.settings = settings
-
-    class Lazy:
-        def __init__(self, settings, decay="eager"):
-            self.settings, self.decay = settings, decay
-
-    assert bench.decay_modes(Eager) == ("eager",)
-    assert bench.decay_modes(Lazy) == ("eager", "lazy")
-    assert bench.with_decay(Lazy, "lazy", settings=1).decay == "lazy"
-    assert bench.with_decay(Eager, "eager", settings=1).settings == 1  # not passed: not taken
-    with pytest.raises(InvalidSettingsError, match="Eager has no lazy decay"):
-        bench.with_decay(Eager, "lazy", settings=1)
-    with pytest.raises(InvalidSettingsError, match="'eager' or 'lazy', got 'auto'"):
-        bench.with_decay(Lazy, "auto", settings=1)
-    assert bench.chosen_decay(Lazy, "auto") == "lazy"
-    assert bench.chosen_decay(Lazy, "eager") == "eager"
-    assert bench.chosen_decay(Lazy, "lazy") == "lazy"
-    assert bench.chosen_decay(Eager, "auto") == bench.chosen_decay(Eager, "eager") == "eager"
-    with pytest.raises(InvalidSettingsError, match="--decay lazy: Eager has no decay"):
-        bench.chosen_decay(Eager, "lazy")
-    with pytest.raises(InvalidSettingsError, match="decay must be one of"):
-        bench.chosen_decay(Lazy, "fast")
-    # what the figures time: both decays only when lazy exists and eager is not forced
-    assert bench._timed_modes(Lazy, "auto") == ("eager", "lazy")
-    assert bench._timed_modes(Lazy, "eager") == ("eager",)
-    assert bench._timed_modes(Eager, "auto") == ("eager",)
-    assert bench._default_decay(Lazy) == "eager" and bench._default_decay(Eager) == "eager"
+def test_decay_choices():
+    # (built once, compared lazy/eager, of which figure 1 takes the faster)
+    expected = {"auto": ("lazy", ("eager", "lazy"), ("eager", "lazy")),
+                "eager": ("eager", ("eager",), ("eager",)),
+                "lazy": ("lazy", ("eager", "lazy"), ("lazy",))}
+    for decay, (built, compared, fastest_of) in expected.items():
+        config = Config.quick(decay=decay)
+        assert (config.built_decay, config.compared_decays, config.fastest_of) == (
+            built, compared, fastest_of)
+    # every structure the figures build takes each decay as asked
+    for build in structures._structures(fest.make("taxi").variables).values():
+        for decay in DECAYS:
+            assert build(Settings(), decay).decay == decay
 
 
 def test_recorded_episodes_replay_in_the_environment():
-    episodes = bench._learner_episodes("taxi", "est", 2, seed=3)
+    episodes = structures._learner_episodes("taxi", "est", 2, seed=3)
     assert len(episodes) == 2
     env = fest.make("taxi")  # deterministic: the actions rebuild the states and rewards
     for h in episodes:
@@ -267,24 +334,22 @@ def test_recorded_episodes_replay_in_the_environment():
 
 def test_policy_episodes_terminate_within_the_cap():
     env = fest.make("distractors", base="taxi", k=5)
-    episodes = bench.policy_episodes(env, 3, 40, 0.1, seed=0)
+    episodes = structures.policy_episodes(env, 3, 40, 0.1, seed=0)
     assert len(episodes) == 3
     for h in episodes:
         assert 1 <= len(h) <= 40 and env.is_terminal(h.states[-1])
         assert all(len(s) == 9 for s in h.states)
     # the base trajectories do not depend on k (the policy has its own generator)
-    base = bench.policy_episodes(fest.make("distractors", base="taxi", k=0), 3, 40, 0.1, 0)
+    base = structures.policy_episodes(fest.make("distractors", base="taxi", k=0), 3, 40, 0.1, 0)
     assert [[s[:4] for s in h.states] for h in episodes] == [h.states for h in base]
 
 
 def test_grow_reaches_the_target_size():
-    from fest.settings import Settings
-    from fest.structures.est import ExtendedSequenceTree
-
     env = fest.make("taxi")
     est = ExtendedSequenceTree(Settings())
     histories = []
-    bench._grow(est, histories, bench._random_walks(env, np.random.default_rng(0), 10), 2000)
+    structures._grow(est, histories, structures._random_walks(env, np.random.default_rng(0), 10),
+                     2000)
     assert est.size() >= 2000
     # no more than needed: without the last history it was below the target
     smaller = ExtendedSequenceTree(Settings())
@@ -295,47 +360,26 @@ def test_grow_reaches_the_target_size():
 
 def test_gym_action_map_moves_alike():
     gymnasium = pytest.importorskip("gymnasium")
-    from fest.domains.taxi import gym_to_xy
-
     genv = gymnasium.make("Taxi-v4").unwrapped
     env = fest.make("taxi")
     for a in range(4):  # the moves, from the open cell (3, 3) (gym row 2, col 2)
         genv.reset(seed=0)
         genv.s = genv.encode(2, 2, 0, 1)
-        row, col, _, _ = genv.decode(genv.step(bench.GYM_TAXI_ACTIONS[a])[0])
+        row, col, _, _ = genv.decode(genv.step(throughput.GYM_TAXI_ACTIONS[a])[0])
         env.reset(options={"state": env.encode({"Dest": "G", "Pass": "G", "x": 3, "y": 3})})
         labels = env.decode(env.step(a)[0])
         assert gym_to_xy(row, col) == (labels["x"], labels["y"]), env.actions[a]
 
 
-def test_arguments_and_validation(tmp_path):
-    parser = argparse.ArgumentParser()
-    bench.add_arguments(parser)
-    args = parser.parse_args([])
-    assert (args.quick, args.repeats, args.seed) == (False, 5, 0)
-    assert str(args.out) == "data/bench.json"
-    with pytest.raises(SystemExit):
-        parser.parse_args(["--repeats", "4"])
-    with pytest.raises(InvalidSettingsError, match="repeats must be an integer >= 5, got 3"):
-        bench.Config(repeats=3)
-    with pytest.raises(InvalidSettingsError, match="seed"):
-        bench.Config(seed=-1)
-    with pytest.raises(InvalidSettingsError, match="at least one"):
-        bench.interleaved({}, 5)
-
-
 def test_growth_matches_an_independent_replay():
-    from fest.settings import Settings
-    from fest.structures.est import ExtendedSequenceTree, update_tree
-
-    config = bench.Config.quick()
-    row = bench.figure_size_distractors(
-        bench.Config(**{**vars(config), "distractor_ks": (3,)}))["k=3"]
+    config = Config.quick()
+    row = structures.figure_size_distractors(
+        Config(**{**vars(config), "distractor_ks": (3,)}))["k=3"]
     env = fest.make("distractors", base="taxi", k=3)
     settings = Settings(max_steps=config.size_max_steps)
-    episodes = bench.policy_episodes(env, config.size_episodes, config.size_max_steps,
-                                      settings.epsilon, config.seed)
-    est = ExtendedSequenceTree(settings)
+    episodes = structures.policy_episodes(env, config.size_episodes, config.size_max_steps,
+                                          settings.epsilon, config.seed)
+    est = ExtendedSequenceTree(settings)  # eager: the figure's lazy structure grows alike
     sizes = []
     for h in episodes:
         update_tree(est, h, settings)
@@ -343,21 +387,55 @@ def test_growth_matches_an_independent_replay():
     assert row["est_growth"] == sizes
 
 
-def _args(tmp_path, *extra):
+# --- the command ------------------------------------------------------------------------------
+
+def _parser():
     parser = argparse.ArgumentParser()
     bench.add_arguments(parser)
-    return parser.parse_args(["--quick", "--out", str(tmp_path / "b.json"), *extra])
+    return parser
+
+
+def _args(tmp_path, *extra):
+    return _parser().parse_args(["--quick", "--out", str(tmp_path / "b.json"), *extra])
+
+
+def test_arguments_and_validation(monkeypatch):
+    parser = _parser()
+    args = parser.parse_args([])
+    assert (args.quick, args.repeats, args.seed, args.update_committed) == (False, 5, 0, False)
+    # by default the results go to the current folder, not to the committed data/bench.json
+    assert args.out == bench.DEFAULT_OUT and "data" not in bench.DEFAULT_OUT.parts
+    assert bench.COMMITTED_OUT.parts[-2:] == ("data", "bench.json")
+    with pytest.raises(SystemExit):
+        parser.parse_args(["--repeats", "4"])
+    with pytest.raises(SystemExit):  # one place for the results
+        parser.parse_args(["--out", "b.json", "--update-committed"])
+    with pytest.raises(InvalidSettingsError, match="repeats must be an integer >= 5, got 3"):
+        Config(repeats=3)
+    with pytest.raises(InvalidSettingsError, match="seed"):
+        Config(seed=-1)
+    with pytest.raises(InvalidSettingsError, match="decay must be one of"):
+        Config(decay="fast")
+    with pytest.raises(SystemExit):
+        parser.parse_args(["--decay", "fast"])
+    calls = []
+    monkeypatch.setattr(bench, "run_and_print",
+                        lambda config, **options: calls.append(options) or {"failures": {}})
+    assert bench.main(parser.parse_args(["--update-committed"])) == 0
+    assert bench.main(parser.parse_args([])) == 0
+    assert [c["out"] for c in calls] == [bench.COMMITTED_OUT, bench.DEFAULT_OUT]
 
 
 def test_a_failing_figure_is_reported_and_the_others_still_run(tmp_path, monkeypatch):
     def broken(config):
         return {}["missing"]  # a KeyError raised inside the figure
 
-    monkeypatch.setattr(bench, "figure_lazy_decay", broken)
+    monkeypatch.setattr(benchmarks, "figure_lazy_decay", broken)
     lines: list[str] = []
-    results = bench.run_bench(bench.Config.quick(), out=tmp_path / "b.json", echo=lines.append,
-                              only=["lazy_decay", "env_steps"])
+    results = bench.run_and_print(Config.quick(), out=tmp_path / "b.json", echo=lines.append,
+                                  only=["lazy_decay", "env_steps"])
     assert results["figures"]["lazy_decay"] is None
+    assert results["goals"]["lazy_decay"]["met"] is None
     failure = results["failures"]["lazy_decay"]
     assert failure["error"] == "KeyError: 'missing'"
     assert failure["where"].endswith("in broken") and "test_bench.py" in failure["where"]
@@ -374,58 +452,54 @@ def test_a_failing_figure_is_reported_and_the_others_still_run(tmp_path, monkeyp
 
 def test_main_exit_code_is_1_when_a_figure_fails(tmp_path, monkeypatch):
     assert bench.main(_args(tmp_path, "--only", "env_steps")) == 0
+    assert json.loads((tmp_path / "b.json").read_text())["figures"]["env_steps"]["steps"] == 300
 
     def broken(config):
         raise RuntimeError("lazy decay is broken")
 
-    monkeypatch.setattr(bench, "figure_env_steps", broken)
+    monkeypatch.setattr(benchmarks, "figure_env_steps", broken)
     assert bench.main(_args(tmp_path, "--only", "env_steps")) == 1
 
 
-def test_decay_option(tmp_path, monkeypatch):
-    args = _args(tmp_path, "--decay", "eager")
-    assert args.decay == "eager"
-    with pytest.raises(SystemExit):
-        _args(tmp_path, "--decay", "fast")
-    with pytest.raises(InvalidSettingsError, match="decay must be one of"):
-        bench.Config(decay="fast")
-    # --decay eager: the structures are built eager, and lazy is not timed
+@pytest.mark.parametrize("decay", ["eager", "lazy"])
+def test_decay_option_decides_what_is_built_and_timed(decay, monkeypatch):
     made = []
-    real = bench.with_decay
+    real = structures._structures
 
-    def spy(cls, decay, **kwargs):
-        made.append((cls.__name__, decay))
-        return real(cls, decay, **kwargs)
+    def spy(variables):
+        def recorded(build):
+            def make(settings, chosen):
+                made.append(chosen)
+                return build(settings, chosen)
+            return make
+        return {name: recorded(build) for name, build in real(variables).items()}
 
-    monkeypatch.setattr(bench, "with_decay", spy)
     def short(domain, *args):  # instead of recording a learner's episodes
-        walks = bench._random_walks(fest.make(domain), np.random.default_rng(0), 10)
+        walks = structures._random_walks(fest.make(domain), np.random.default_rng(0), 10)
         return [next(walks) for _ in range(2)]
 
-    monkeypatch.setattr(bench, "_learner_episodes", short)
+    monkeypatch.setattr(structures, "_structures", spy)
+    monkeypatch.setattr(structures, "_learner_episodes", short)
     lines: list[str] = []
-    results = bench.run_bench(bench.Config.quick(decay="eager"), echo=lines.append,
-                              only=["update_time", "lazy_decay"])
+    config = Config.quick(decay=decay)
+    results = bench.run_and_print(config, echo=lines.append, only=["update_time", "lazy_decay"])
     assert results["failures"] == {}
-    assert {decay for _, decay in made} == {"eager"}
-    assert all(row["ratio"] is None for row in results["figures"]["lazy_decay"].values())
-    assert all(row["decay"] == {"est": "eager", "fest": "eager"}
+    assert f"--decay {decay}" in lines[1]
+    # figure 1 times only the decay asked for; figure 2 compares lazy with eager unless eager
+    assert all(row["decay"] == {"est": decay, "fest": decay}
+               and set(row["seconds"]) == {f"est/{decay}", f"fest/{decay}"}
                for row in results["figures"]["update_time"].values())
-    assert "n/a (--decay eager)" in lines[3] and "--decay eager" in lines[1]
-    # --decay lazy is refused before any work where a structure has no lazy decay
-    class Eager:
-        def __init__(self, settings):
-            self.settings = settings
-
-    monkeypatch.setattr(bench, "_structures", lambda variables: {"est": (Eager, {})})
-    made.clear()
-    with pytest.raises(InvalidSettingsError, match="--decay lazy: Eager"):
-        bench.run_bench(bench.Config.quick(decay="lazy"), echo=lines.append)
-    assert made == []
+    lazy_rows = results["figures"]["lazy_decay"].values()
+    if decay == "eager":
+        assert set(made) == {"eager"}
+        assert all(row["ratio"] is None for row in lazy_rows)
+        assert "n/a (--decay eager)" in lines[3]
+        assert results["goals"]["lazy_decay"]["met"] is None
+    else:
+        assert set(made) == {"eager", "lazy"}
+        assert all(row["ratio"] is not None for row in lazy_rows)
 
 
 def test_unknown_figure_is_refused():
-    from fest.errors import UnknownNameError
-
     with pytest.raises(UnknownNameError, match="unknown figure"):
-        bench.run_bench(bench.Config.quick(), only=["speed"])
+        benchmarks.run_bench(Config.quick(), only=["speed"])

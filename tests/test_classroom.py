@@ -242,5 +242,5 @@ def test_cli_bad_marker_exits_1_naming_it(tmp_path: Path,
 
 
 def test_cli_not_a_notebook(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["exercises", "check", str(tmp_path)]) == 1
+    assert main(["exercises", "check", str(tmp_path)]) == 2  # usage: not a notebook
     assert "is not a notebook" in capsys.readouterr().err

@@ -22,11 +22,13 @@ import pytest
 
 import fest
 import fest.errors
-from fest.cli import REPRODUCE_DOMAINS, main
+from fest.cli import build_parser, main
 from fest.commands import bench, reproduce
+from fest.experiments.reproduction import REPRODUCE_DOMAINS
 from fest.experiments.runs import TIMING_COLUMNS, run
 from fest.models.dp import value_iteration
 from fest.settings import READINGS
+from fest.teaching.drawings import DRAWINGS
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -37,6 +39,14 @@ def _usage_error(argv: list[str], capsys: pytest.CaptureFixture[str]) -> str:
     assert exit_info.value.code == 2
     err = capsys.readouterr().err
     assert err.startswith("usage: fest")
+    return err
+
+
+def _one_line_error(argv: list[str], capsys: pytest.CaptureFixture[str]) -> str:
+    """A usage error found after parsing: exit 2, one line naming the command, no traceback."""
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"fest {argv[0]}: error: ") and err.count("\n") == 1
     return err
 
 
@@ -144,10 +154,10 @@ def test_reproduce_default_folder(flags: list[str], folder: str, tmp_path: Path,
 
 def test_fest_error_exits_1_with_its_message(monkeypatch: pytest.MonkeyPatch,
                                              capsys: pytest.CaptureFixture[str]) -> None:
-    def too_large(name: str) -> dict:
-        raise fest.errors.StateSpaceTooLargeError(f"{name}: 10**9 states, limit 10**6")
+    def too_large(env: object) -> dict:
+        raise fest.errors.StateSpaceTooLargeError(f"{env.name}: 10**9 states, limit 10**6")
 
-    monkeypatch.setattr("fest.cli.solve_domain", too_large)
+    monkeypatch.setattr("fest.commands.reproduce.solve_domain", too_large)
     assert main(["reproduce", "--domains", "taxi", "--out", "unused"]) == 1
     assert capsys.readouterr().err == "fest reproduce: error: taxi: 10**9 states, limit 10**6\n"
 
@@ -181,12 +191,26 @@ def test_run_writes_the_table_of_experiments_run(tmp_path: Path,
     written = _numbers(pd.read_csv(out))
     assert written.equals(_numbers(expected).astype(written.dtypes.to_dict()))
     printed = capsys.readouterr().out.splitlines()
-    assert printed[0].startswith("est on coffee: 2 runs x 3 episodes, seed 5, reading working")
-    assert printed[-1] == f"wrote {out}"
+    assert printed[0].startswith("fest run: est on coffee, reading working")
+    assert printed[0].endswith("2 runs x 3 episodes, seed 5")
+    assert printed[-2].startswith("summary: mean steps") and printed[-1] == f"wrote {out}"
     # one line per episode: its mean steps over the runs, computed here by hand
-    for episode, line in zip((1, 2, 3), printed[3:6], strict=True):
+    for episode, line in zip((1, 2, 3), printed[4:7], strict=True):
         steps = expected[expected.episode == episode].steps.tolist()
         assert line.split()[:2] == [str(episode), f"{sum(steps) / len(steps):.4g}"]
+
+
+def test_run_defaults_to_the_working_reading_and_says_so(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["run", "example", "q", "--runs", "1", "--episodes", "1"]) == 0
+    assert "reading working" in capsys.readouterr().out.splitlines()[0]
+
+
+def test_run_refuses_an_out_folder_that_does_not_exist(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "nosuch" / "run.csv"
+    err = _one_line_error(["run", "example", "q", "--out", str(out)], capsys)
+    assert f"'{tmp_path / 'nosuch'}'" in err and "does not exist" in err
 
 
 def test_run_same_seed_same_numbers_in_other_processes(tmp_path: Path) -> None:
@@ -211,7 +235,7 @@ def test_bench_options_reach_run_bench(tmp_path: Path, monkeypatch: pytest.Monke
         calls.append((config, options))
         return {"failures": []}
 
-    monkeypatch.setattr(bench, "run_bench", record)
+    monkeypatch.setattr(bench, "run_and_print", record)
     out = tmp_path / "b.json"
     assert main(["bench", "--quick", "--repeats", "7", "--seed", "3", "--out", str(out)]) == 0
     [(config, options)] = calls
@@ -276,6 +300,16 @@ def test_draw_values_svg_marks_the_goal(tmp_path: Path) -> None:
 @pytest.mark.parametrize(("argv", "named"), [
     (["nosuch", "example"], "'nosuch'"),                       # kind
     (["mdp", "nosuch"], "'nosuch'"),                           # domain
+])
+def test_draw_bad_choice_prints_usage(argv: list[str], named: str, tmp_path: Path,
+                                      capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "figure.png"
+    err = _usage_error(["draw", *argv, str(out)], capsys)
+    assert err.startswith("usage: fest draw") and named in err
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(("argv", "named"), [
     (["values", "taxi"], "'taxi'"),                            # a domain the kind cannot draw
     (["dbn", "coffee", "Fly"], "'Fly'"),                       # action
     (["dbn", "coffee"], "ACTION"),                             # missing argument
@@ -285,22 +319,20 @@ def test_draw_values_svg_marks_the_goal(tmp_path: Path) -> None:
 def test_draw_bad_usage_names_the_bad_value(argv: list[str], named: str, tmp_path: Path,
                                             capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "figure.png"
-    err = _usage_error(["draw", *argv, str(out)], capsys)
-    assert err.startswith("usage: fest draw") and named in err
+    err = _one_line_error(["draw", *argv, str(out)], capsys)
+    assert named in err
     assert not out.exists()
 
 
 @pytest.mark.parametrize("name", ["figure.jpg", "figure", "figure.png.txt"])
 def test_draw_bad_extension_is_named(name: str, tmp_path: Path,
                                      capsys: pytest.CaptureFixture[str]) -> None:
-    err = _usage_error(["draw", "mdp", "example", str(tmp_path / name)], capsys)
+    err = _one_line_error(["draw", "mdp", "example", str(tmp_path / name)], capsys)
     assert f"'{tmp_path / name}'" in err and ".png or .svg" in err
     assert list(tmp_path.iterdir()) == []
 
 
 def test_every_drawing_kind_is_a_choice_of_the_command() -> None:
-    from fest.cli import DRAWINGS, build_parser
-
     for kind, drawing in DRAWINGS.items():
         args = build_parser().parse_args(["draw", kind, drawing.domains[0], "x.png"])
         assert (args.kind, args.domain) == (kind, drawing.domains[0])

@@ -8,6 +8,9 @@
 - docs/teaching.md covers every notebook and every exercise check the notebooks call.
 - CITATION.cff is CFF 1.2.0 with the thesis, the EST paper and HEXQ as references;
   constraints.txt pins what is installed.
+- The product stands alone: no file of the library, the notebooks, the docs or the README
+  points to notes outside the repository or to an issue tracker, and every reference into
+  docs/ (``docs/ambiguities.md#decay-frequency``, a markdown link) names an anchor that exists.
 """
 
 from __future__ import annotations
@@ -26,6 +29,14 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 NOTEBOOKS = ROOT / "notebooks"
 THESIS_MAP = ROOT / "docs" / "thesis_map.md"
+DOCS = ROOT / "docs"
+
+# Notes that users do not have: the developers' design and reading notes, an issue tracker.
+OUTSIDE_REFERENCE = re.compile(r"DESIGN\.md|THESIS-NOTES|\b[Ii]ssue #?\d+")
+# A reference into docs/ from code or notebooks: docs/ambiguities.md#decay-frequency.
+DOCS_REFERENCE = re.compile(r"\bdocs/(\w+\.md)#([\w-]+)")
+# A markdown link inside docs/ to an anchor: [text](#anchor) or [text](file.md#anchor).
+MARKDOWN_ANCHOR_LINK = re.compile(r"\]\(((?:[\w-]+\.md)?)#([\w-]+)\)")
 
 # The thesis' numbered items: Algorithms 1-15, Eqs. 2.1-2.11, its list of tables and figures.
 EXPECTED_ITEMS = (
@@ -239,3 +250,79 @@ def test_constraints_pin_the_installed_versions():
     installed = {name: importlib.metadata.version(name) for name in pins}
     assert {n: v for n, v in installed.items() if v != pins[n]} == {}, \
         "installed versions differ from constraints.txt: install with -c constraints.txt"
+
+
+def product_text_files() -> list[Path]:
+    """Every text file of fest/, notebooks/ and docs/, and the README (no caches, no binaries)."""
+    paths = [ROOT / "README.md"]
+    for folder in ("fest", "notebooks", "docs"):
+        paths += [p for p in sorted((ROOT / folder).rglob("*"))
+                  if p.is_file() and "__pycache__" not in p.parts]
+    texts = []
+    for path in paths:
+        data = path.read_bytes()
+        if b"\0" in data:
+            continue
+        try:
+            data.decode("utf-8")
+        except UnicodeDecodeError:
+            continue
+        texts.append(path)
+    return texts
+
+
+def outside_references(path: Path) -> list[str]:
+    """``file:line: match`` for each mention of notes outside the repository in ``path``."""
+    found = []
+    for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+        found += [f"{path.relative_to(ROOT)}:{number}: {m.group(0)}"
+                  for m in OUTSIDE_REFERENCE.finditer(line)]
+    return found
+
+
+def test_product_never_points_outside_the_repository():
+    found = [hit for path in product_text_files() for hit in outside_references(path)]
+    assert found == [], "replace by a link into docs/ (docs/ambiguities.md#...):\n" + \
+        "\n".join(found)
+
+
+def test_outside_reference_check_finds_every_form(tmp_path, monkeypatch):
+    monkeypatch.setattr(sys.modules[__name__], "ROOT", tmp_path)
+    path = tmp_path / "note.md"
+    path.write_text("see DESIGN.md\nTHESIS-NOTES item 1\nissue 7, Issue #12\n"
+                    "tissue 3, issues/194, docs/ambiguities.md#decay-frequency\n",
+                    encoding="utf-8")
+    assert outside_references(path) == ["note.md:1: DESIGN.md", "note.md:2: THESIS-NOTES",
+                                        "note.md:3: issue 7", "note.md:3: Issue #12"]
+
+
+def github_anchor(heading: str) -> str:
+    """The anchor GitHub gives a markdown heading: lower case, punctuation dropped, - for space."""
+    return re.sub(r"[^\w\- ]", "", heading.strip().lower()).replace(" ", "-")
+
+
+def anchors(path: Path) -> set[str]:
+    """Explicit ``<a id="...">`` anchors and heading anchors of a markdown file."""
+    text = path.read_text(encoding="utf-8")
+    return (set(re.findall(r'<a id="([\w-]+)"></a>', text))
+            | {github_anchor(h) for h in re.findall(r"^#{1,6} (.+)$", text, flags=re.M)})
+
+
+def test_github_anchor_of_a_heading():
+    heading = "Alg. 9 line 10: `i < k - 1` or `i < k`"
+    assert github_anchor(heading) == "alg-9-line-10-i--k---1-or-i--k"
+    assert github_anchor("Public API") == "public-api"
+
+
+def test_every_reference_into_docs_names_an_existing_anchor():
+    known: dict[str, set[str]] = {p.name: anchors(p) for p in DOCS.glob("*.md")}
+    missing = []
+    for path in [*product_text_files(), *sorted((ROOT / "tests").glob("*.py"))]:
+        text = path.read_text(encoding="utf-8")
+        refs = list(DOCS_REFERENCE.findall(text))
+        if path.parent == DOCS and path.suffix == ".md":
+            refs += [(name or path.name, anchor)
+                     for name, anchor in MARKDOWN_ANCHOR_LINK.findall(text)]
+        missing += [f"{path.relative_to(ROOT)}: {name}#{anchor}" for name, anchor in refs
+                    if anchor not in known.get(name, set())]
+    assert missing == [], "no such anchor:\n" + "\n".join(missing)

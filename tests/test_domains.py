@@ -8,6 +8,7 @@ import pytest
 from scipy.stats import chi2, chisquare
 
 import fest
+from fest.domains import check_env
 from fest.domains.taxi import LANDMARKS, loc_to_xy, xy_to_loc
 from fest.errors import InvalidActionError, InvalidModelError, InvalidStateError, UnknownNameError
 from fest.models.dp import value_iteration
@@ -325,15 +326,10 @@ def test_taxi_loc_is_taxi_with_numbered_cells():
 
 
 # -- the Gymnasium-style API ------------------------------------------------------------
-@pytest.mark.parametrize("name", ["example", "coffee", "room", "taxi", "taxi-loc"])
-def test_encode_decode_round_trip_and_index_order(name):
-    env = fest.make(name)
-    states = env.valid_states()
-    assert states == sorted(states)              # ravel (lexicographic) order
-    for i, s in enumerate(states):
-        assert env.encode(env.decode(s)) == s and env.state_index(s) == i
-    for s, p in env.initial_distribution():
-        assert not env.is_terminal(s) and p > 0
+@pytest.mark.parametrize("name, options", CONFIGS)
+def test_every_configuration_keeps_the_environment_contract(name, options):
+    # round trips and ravel order on every state, start distribution, reset/step types
+    check_env(fest.make(name, **options))
 
 
 def test_reset_is_deterministic_by_seed_and_draws_the_start_distribution():

@@ -1,4 +1,4 @@
-"""ExtendedSequenceTree(decay="lazy") against the eager reference (DESIGN.md "Decay").
+"""ExtendedSequenceTree(decay="lazy") against the eager reference (docs/internals.md#decay).
 
 A lazy implementation "must give the same structure and the same numbers as the eager one,
 and a test must show that". Random add/update sequences (the steps of UPDATE-TREE for both

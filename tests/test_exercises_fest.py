@@ -57,7 +57,8 @@ def test_tree_edges():
 
 
 def test_decays_until_pruned():
-    # 0.99 ** n < 0.01 first at n = 459 (log 0.01 / log 0.99 = 458.2): THESIS-NOTES 1
+    # 0.99 ** n < 0.01 first at n = 459 (log 0.01 / log 0.99 = 458.2):
+    # docs/ambiguities.md#decay-frequency
     assert ex.check_decays_until_pruned(0.99, 0.01, 459)
     off = ex.check_decays_until_pruned(0.99, 0.01, 458)
     assert not off and "off by one" in off.hint

@@ -36,7 +36,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def numbers(df: pd.DataFrame) -> pd.DataFrame:
-    """Every column but the wall times ("same numbers" of DESIGN.md)."""
+    """Every column but the wall times ("same numbers": docs/internals.md#seeding)."""
     return df.drop(columns=list(TIMING_COLUMNS)).reset_index(drop=True)
 
 

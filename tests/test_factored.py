@@ -54,7 +54,7 @@ def test_fig_2_3_tree_evaluates_as_the_text_says():
     assert cpt.evaluate({"A": 0, "B": 1})[1] == 0.6
     # observations (value indices) with the variables give the same leaves
     assert cpt.evaluate((0, 1), [A, B]) == cpt.evaluate({"A": 0, "B": 1})
-    assert cpt.variables_tested() == ("A", "B")
+    assert cpt.tested_variables() == (A, B)
     assert cpt.n_nodes() == 5
 
 
@@ -69,8 +69,8 @@ def test_fig_2_4_reward_and_policy_trees_need_three_nodes():
     # reward depends only on A; a policy depending on one variable: 3 nodes, not 4 entries
     reward = Tree.from_function([A, B], lambda s: 10.0 if s["A"] else 0.0)
     policy = Tree.from_function([A, B], lambda s: "a1" if s["B"] else "a2")
-    assert reward.n_nodes() == 3 and reward.variables_tested() == ("A",)
-    assert policy.n_nodes() == 3 and policy.variables_tested() == ("B",)
+    assert reward.n_nodes() == 3 and reward.tested_variables() == (A,)
+    assert policy.n_nodes() == 3 and policy.tested_variables() == (B,)
     assert [reward.evaluate({"A": a, "B": b}) for a, b in itertools.product((0, 1), (0, 1))] \
         == [0.0, 0.0, 10.0, 10.0]
 
@@ -80,7 +80,7 @@ def test_default_branch_and_next_state_test():
     t = Tree.node(C, {"r": Tree.leaf(1.0)}, default=Tree.leaf(-1.0), time="t+1")
     assert t.evaluate({}, next_state={"C": "g"}) == -1.0
     assert t.evaluate({}, next_state={"C": "r"}) == 1.0
-    assert t.tested() == (("C", "t+1"),)
+    assert t.tested_variables("t+1") == (C,) and t.tested_variables("t") == ()
     with pytest.raises(InvalidStateError, match="t\\+1"):
         t.evaluate({"C": "r"})
 

@@ -19,6 +19,7 @@ from hypothesis import strategies as st
 import fest
 from fest.errors import (
     InvalidActionError,
+    InvalidHistoryError,
     InvalidModelError,
     InvalidSettingsError,
     InvalidStateError,
@@ -471,7 +472,7 @@ def test_bad_input_raises():
         f.actions_at((0, 0, 7, 0))
     with pytest.raises(InvalidStateError, match="expected 4"):
         f.add_history(History([(0, 0), (0, 1)], [0], [0.0]))
-    with pytest.raises(InvalidStateError, match="History"):
+    with pytest.raises(InvalidHistoryError, match="History"):
         f.add_history([(0, 0, 0, 0)])
     with pytest.raises(InvalidActionError, match="action 3"):
         f.activate((0, 0, 0, 0), 3)

@@ -1,10 +1,10 @@
 """Lazy decay (fest.structures.decay, FactoredEST(decay="lazy")) against the eager reference.
 
-DESIGN.md: a lazy implementation "must give the same structure and the same numbers as the
-eager one, and a test must show that". Random add/update sequences are replayed on both and
-compared after every operation: the structure as a networkx graph with all its values (psi,
-xi, R to 1e-12 relative, entry links by name), sizes, every stored continuation, the
-actions_at answer of every state and the cursor's steps along every continuation.
+docs/internals.md#decay: a lazy implementation "must give the same structure and the same
+numbers as the eager one, and a test must show that". Random add/update sequences are replayed
+on both and compared after every operation: the structure as a networkx graph with all its
+values (psi, xi, R to 1e-12 relative, entry links by name), sizes, every stored continuation,
+the actions_at answer of every state and the cursor's steps along every continuation.
 """
 
 from __future__ import annotations
@@ -17,10 +17,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import fest
-from fest.errors import InvalidSettingsError
+from fest.errors import InvalidModelError, InvalidSettingsError
 from fest.learning.agents import make_learner
 from fest.settings import READINGS, Settings
-from fest.structures.decay import DecayedValue, LazyDecay
+from fest.structures.decay import DecayedValue, LazyDecay, RawSlots, Saved, restore, saved
 from fest.structures.factored_est import FactoredEST
 from fest.structures.history import History, probable_histories
 
@@ -102,6 +102,35 @@ def test_decayed_value_descriptor_reads_through_the_clock():
     item.xi += 1.0  # written at update 1: 2.0, expires when 2 * 0.5**k < 0.3, k = 3
     assert clock.advance() == [] and clock.advance() == []
     assert clock.advance() == [item]
+
+
+def test_a_restored_value_reads_and_expires_as_the_saved_one():
+    class Item(RawSlots):
+        __slots__ = ("_clock", "_stamp", "_value")
+        xi = DecayedValue()
+
+        def __init__(self, clock):
+            self._clock = clock
+            self.xi = 1.0
+
+    original = LazyDecay(0.5, 0.3)
+    original.advance()
+    item = Item(original)  # written at update 1; 0.25 < 0.3 after two more updates
+    original.advance()
+    copy_clock = LazyDecay(0.5, 0.3)
+    copy_clock.restore(original.now)
+    copy = Item(copy_clock)
+    restore(copy, "xi", saved(item, "xi"))
+    assert saved(copy, "xi") == saved(item, "xi") == Saved(1.0, 1) and copy.xi == item.xi
+    with pytest.raises(InvalidModelError, match="holds no value"):
+        copy_clock.restore(0)
+    assert (original.advance(), copy_clock.advance()) == ([item], [copy])
+    with pytest.raises(InvalidModelError, match="stamp 4"):
+        copy_clock.rewrite("k", 1.0, 4)  # after now
+    with pytest.raises(InvalidModelError, match="pruned by update 2"):
+        copy_clock.rewrite("k", 1.0, 0)  # would be gone by now
+    with pytest.raises(InvalidModelError, match="needs a stamp"):
+        restore(copy, "xi", Saved(1.0))
 
 
 # -- FactoredEST(decay="lazy") against decay="eager" -------------------------------------

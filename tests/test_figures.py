@@ -1,4 +1,4 @@
-"""Tests of fest.teaching.figures: the bootstrap band, smoothing, and the Chapter 4 figures."""
+"""Tests of the bootstrap band and smoothing (fest.experiments.stats) and the Chapter 4 figures."""
 
 from __future__ import annotations
 
@@ -13,15 +13,12 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from fest.errors import InvalidSettingsError, UnknownNameError
+from fest.experiments.stats import bootstrap_band, bootstrap_means, episode_matrix, moving_average
 from fest.teaching.figures import (
     BAND_LABEL,
     FIGURES,
-    bootstrap_band,
-    bootstrap_means,
     draw_figure,
-    episode_matrix,
     figures_with_results,
-    moving_average,
     write_figures,
 )
 

@@ -99,8 +99,9 @@ def test_alg11_loop_free_when_loops_cannot_pay(h):
 
 
 def test_alg11_takes_a_loop_that_pays():
-    """Line 5 prefers a loop through s when the loop pays (THESIS-NOTES 12): a positive
-    reward inside it, or a negative continuation that the discounted detour postpones."""
+    """Line 5 prefers a loop through s when the loop pays (docs/ambiguities.md#alg11-loops): a
+    positive reward inside it, or a negative continuation that the discounted detour
+    postpones."""
     A, B, T = (0,), (1,), (2,)
     positive = History([A, B, A, T], [0, 1, 2], [5.0, 0.0, 1.0])
     assert probable_histories(positive, 0.9)[0].states == [A, B, A, T]  # 5 + .81 > 1

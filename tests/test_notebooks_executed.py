@@ -4,8 +4,8 @@ nbval runs a code cell whose stored ``execution_count`` is null but does not com
 output, so a notebook with cleared outputs would pass silently. These tests fail instead, and
 check the shape every workbook chapter shares: a markdown introduction and an exercise section.
 A trailing ``;`` does not hide a cell's result under nbval, which runs cells with
-``store_history=False`` (nbval issue #194, IPython issue #14162): the stored outputs and nbval's
-then differ, so such cells are flagged with the fix.
+``store_history=False`` (computationalmodelling/nbval#194, ipython/ipython#14162): the
+stored outputs and nbval's then differ, so such cells are flagged with the fix.
 """
 
 from __future__ import annotations

@@ -10,7 +10,6 @@ from hypothesis import strategies as st
 from scipy.stats import chisquare
 
 from fest.errors import InvalidSettingsError
-from fest.learning.policies import _factored_epsilon_greedy as unchecked_factored_epsilon_greedy
 from fest.learning.policies import (
     boltzmann,
     boltzmann_probabilities,
@@ -144,8 +143,7 @@ def test_unchecked_and_checked_choices_draw_the_numpy_reference_numbers(q, meta,
     want_rng, rngs = np.random.default_rng(seed), [np.random.default_rng(seed) for _ in "ab"]
     for _ in range(20):
         want = numpy_reference_choice(tree.choices, q, epsilon, want_rng)
-        for choose, rng in zip([factored_epsilon_greedy, unchecked_factored_epsilon_greedy],
-                               rngs, strict=True):
-            c = choose((0,), tree, q, epsilon, rng)
+        for check, rng in zip([True, False], rngs, strict=True):
+            c = factored_epsilon_greedy((0,), tree, q, epsilon, rng, check=check)
             assert (c.action, c.meta, c.value) == want
     assert rngs[0].random() == rngs[1].random() == want_rng.random()

@@ -11,7 +11,11 @@ import pandas as pd
 import pytest
 
 from fest.commands import reproduce as R
-from fest.errors import InvalidSettingsError, ResultsError
+from fest.errors import InvalidSettingsError, ResultsError, UsageError
+from fest.experiments import claims as C
+from fest.experiments import reproduction as P
+from fest.experiments import stats as S
+from fest.settings import READINGS
 
 RUNS, EPISODES = 8, 20
 DEFAULTS = {"steps": 20.0, "reward": 1.0, "tree_size": 100.0, "update_seconds": 0.01,
@@ -41,7 +45,7 @@ def table(curves: dict, reading: str = "working", runs: int = RUNS,
 
 
 def verdict(claim_id: str, results: pd.DataFrame) -> str:
-    claims = R.evaluate_claims(results, [c for c in R.CLAIMS if c.id == claim_id])
+    claims = C.evaluate_claims(results, [c for c in C.CLAIMS if c.id == claim_id])
     assert len(claims) == 1
     return claims.iloc[0]["verdict"]
 
@@ -52,7 +56,7 @@ def verdict(claim_id: str, results: pd.DataFrame) -> str:
 def test_diff_ci_matches_the_normal_approximation_for_large_samples() -> None:
     rng = np.random.default_rng(2)
     a, b = rng.normal(3.0, 2.0, 400), rng.normal(1.0, 1.0, 300)
-    ci = R.diff_ci(a, b, np.random.default_rng(0))
+    ci = S.diff_ci(a, b, np.random.default_rng(0))
     se = np.sqrt(a.var() / len(a) + b.var() / len(b))  # textbook standard error
     assert ci.point == pytest.approx(a.mean() - b.mean())
     assert ci.low == pytest.approx(ci.point - 1.96 * se, abs=0.15 * se)
@@ -61,27 +65,27 @@ def test_diff_ci_matches_the_normal_approximation_for_large_samples() -> None:
 
 def test_mean_and_ratio_ci_match_brute_force_resampling() -> None:
     a, b = np.array([1.0, 2.0, 4.0, 8.0]), np.array([2.0, 3.0, 5.0])
-    ci = R.mean_ci(a, np.random.default_rng(7))
-    picks = np.random.default_rng(7).integers(0, 4, size=(R.N_BOOT, 4))
+    ci = S.mean_ci(a, np.random.default_rng(7))
+    picks = np.random.default_rng(7).integers(0, 4, size=(S.N_BOOT, 4))
     assert (ci.low, ci.high) == pytest.approx(tuple(np.percentile(a[picks].mean(axis=1),
                                                                   [2.5, 97.5])))
-    ratio = R.ratio_ci(a, b, np.random.default_rng(7))
+    ratio = S.ratio_ci(a, b, np.random.default_rng(7))
     rng = np.random.default_rng(7)
-    ma = a[rng.integers(0, 4, size=(R.N_BOOT, 4))].mean(axis=1)
-    mb = b[rng.integers(0, 3, size=(R.N_BOOT, 3))].mean(axis=1)
+    ma = a[rng.integers(0, 4, size=(S.N_BOOT, 4))].mean(axis=1)
+    mb = b[rng.integers(0, 3, size=(S.N_BOOT, 3))].mean(axis=1)
     assert ratio.point == pytest.approx(a.mean() / b.mean())
     assert (ratio.low, ratio.high) == pytest.approx(tuple(np.percentile(ma / mb, [2.5, 97.5])))
     with pytest.raises(InvalidSettingsError, match="positive"):
-        R.ratio_ci(a, np.zeros(3), np.random.default_rng(0))
+        S.ratio_ci(a, np.zeros(3), np.random.default_rng(0))
 
 
 def test_shortest_steps_by_hand() -> None:
     # taxi: (1,1) -> G: north 2 (the wall right of Y), east 4, north 2; pickup; G -> R: south 2
     # (the wall between columns 2 and 3 at the top), west 4, north 2; putdown: 8+1+8+1
-    assert R.shortest_steps("taxi") == 18
+    assert C.shortest_steps("taxi") == 18
     # taxi-loc: cell 5 (x=1, y=4) -> B (4,1): south 1, east 3, south 2; pickup; B -> Y (1,1):
     # north 2 (the wall left of B), west 3, south 2; putdown: 6+1+7+1
-    assert R.shortest_steps("taxi-loc") == 15
+    assert C.shortest_steps("taxi-loc") == 15
 
 
 # --- claim rules on known tables ---------------------------------------------------------------
@@ -104,9 +108,9 @@ def test_steps_claim_holds_partly_and_not() -> None:
 
 def test_steps_claim_is_not_measured_when_every_episode_is_truncated() -> None:
     results = _steps_table(300, 300, 300).assign(truncated=True)
-    claims = R.evaluate_claims(results, [c for c in R.CLAIMS if c.id == "steps-taxi-room"])
+    claims = C.evaluate_claims(results, [c for c in C.CLAIMS if c.id == "steps-taxi-room"])
     assert claims.iloc[0]["verdict"] == "not measured"
-    assert R.TRUNCATED in claims.iloc[0]["measured"]
+    assert C.TRUNCATED in claims.iloc[0]["measured"]
 
 
 def test_coffee_q_as_good_by_the_7th_episode() -> None:
@@ -206,22 +210,22 @@ def test_hexq_claims() -> None:
     assert verdict("hexq-about-10-episodes", results) == "holds"
     assert verdict("hexq-better-than-q", results) == "does not hold"  # mean 51 over 2-20; Q 40
     assert verdict("taxi-loc-est-first-episode", results) == "partly"  # EST yes, F-EST no
-    none = R.evaluate_claims(results[results.method != "hexq"],
-                             [c for c in R.CLAIMS if c.id.startswith("hexq")])
+    none = C.evaluate_claims(results[results.method != "hexq"],
+                             [c for c in C.CLAIMS if c.id.startswith("hexq")])
     assert set(none["verdict"]) == {"not measured"}
 
 
 def test_claims_table_has_a_verdict_per_claim_and_reading() -> None:
     results = pd.concat([_steps_table(100, 20, 22), _steps_table(20, 20, 20).assign(
         reading="literal")])
-    claims = R.evaluate_claims(results)
-    assert set(claims["verdict"]) <= set(R.VERDICTS)
-    assert len(claims) == 2 * len(R.CLAIMS) and len({c.id for c in R.CLAIMS}) == len(R.CLAIMS)
-    again = R.evaluate_claims(results)  # seeded: same table
+    claims = C.evaluate_claims(results)
+    assert set(claims["verdict"]) <= set(C.VERDICTS)
+    assert len(claims) == 2 * len(C.CLAIMS) and len({c.id for c in C.CLAIMS}) == len(C.CLAIMS)
+    again = C.evaluate_claims(results)  # seeded: same table
     pd.testing.assert_frame_equal(claims, again)
-    text = R.claims_markdown(claims, "# header")
+    text = C.claims_markdown(claims, "# header")
     rows = [line for line in text.splitlines() if line.startswith("| `")]
-    assert len(rows) == len(R.CLAIMS)
+    assert len(rows) == len(C.CLAIMS)
     header = next(line for line in text.splitlines() if line.startswith("| claim"))
     assert "verdict (literal)" in header and "verdict (working)" in header
     steps = next(r for r in rows if "`steps-taxi-room`" in r)
@@ -232,25 +236,26 @@ def test_claims_table_has_a_verdict_per_claim_and_reading() -> None:
 
 
 def test_plans_and_jobs() -> None:
-    quick = R.PLANS["quick"]
-    assert (quick.runs, quick.episodes) == (10, 50) and R.PLANS["full"].runs == 100
+    quick = P.PLANS["quick"]
+    assert (quick.runs, quick.episodes) == (10, 50) and P.PLANS["full"].runs == 100
     assert quick.settings("literal").max_steps == 300
-    assert quick.settings("working") == R.READINGS["working"]
-    assert R.Plan(runs=100, episodes=50, seed=3).size == "full"
-    jobs = R.plan_jobs(quick, ["coffee", "taxi-loc"], ["literal"], hexq=False)
+    assert quick.settings("working") == READINGS["working"]
+    assert P.Plan(runs=100, episodes=50, seed=3).size == "full"
+    jobs = P.plan_jobs(quick, ["coffee", "taxi-loc"], ["literal"])
     assert [(j.domain, j.method, j.settings.max_steps) for j in jobs] == [
-        ("coffee", m, 300) for m in ("q", "est", "fest")]
+        ("coffee", m, 300) for m in ("q", "est", "fest")] + [
+        ("taxi-loc", m, 300) for m in ("q", "est", "fest", "hexq")]
     with pytest.raises(InvalidSettingsError, match="runs"):
-        R.Plan(runs=0, episodes=5)
+        P.Plan(runs=0, episodes=5)
     with pytest.raises(InvalidSettingsError, match="reading"):
         quick.settings("nosuch")
 
 
 def test_check_separate_refuses_crossing_sizes(tmp_path) -> None:
-    R.check_separate("full", [tmp_path / "data/results/full", tmp_path / "docs/claims.md"])
+    P.check_separate("full", [tmp_path / "data/results/full", tmp_path / "docs/claims.md"])
     for size, other in (("quick", "full"), ("full", "quick"), ("custom", "full")):
         with pytest.raises(InvalidSettingsError, match=other):
-            R.check_separate(size, [tmp_path / "data" / "results" / other])
+            P.check_separate(size, [tmp_path / "data" / "results" / other])
 
 
 def _args(*argv: str) -> argparse.Namespace:
@@ -261,7 +266,7 @@ def _args(*argv: str) -> argparse.Namespace:
 
 def test_quick_never_writes_into_full(tmp_path, monkeypatch, capsys) -> None:
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setitem(R.PLANS, "quick", R.Plan(runs=2, episodes=3, max_steps={"literal": 40}))
+    monkeypatch.setitem(P.PLANS, "quick", P.Plan(runs=2, episodes=3, max_steps={"literal": 40}))
     full = tmp_path / "data" / "results" / "full"
     full.mkdir(parents=True)
     (full / "sentinel").write_text("full results")
@@ -274,13 +279,13 @@ def test_quick_never_writes_into_full(tmp_path, monkeypatch, capsys) -> None:
                for p in written - {"data/results/full/sentinel"})
     assert "data/results/quick/claims.md" in written and "docs/claims.md" not in written
     assert "data/figures/quick/fig4.03_steps_coffee.png" in written
-    results = R.load_results(tmp_path / "data/results/quick", "quick")
+    results = P.load_results(tmp_path / "data/results/quick", "quick")
     assert set(results["domain"]) == {"coffee"} and results["run"].nunique() == 2
     assert results.groupby("reading")["max_steps"].first().to_dict() == {"literal": 40,
                                                                         "working": 10_000}
     with pytest.raises(ResultsError, match="not 'full'"):
-        R.load_results(tmp_path / "data/results/quick", "full")
-    with pytest.raises(InvalidSettingsError, match="full"):
+        P.load_results(tmp_path / "data/results/quick", "full")
+    with pytest.raises(UsageError, match="full"):
         R.main(_args("--quick", "--out", "data/results/full"))
     # redrawing from the saved quick results changes no full output either
     assert R.main(_args("--quick", "--domains", "coffee", "--from-results")) == 0

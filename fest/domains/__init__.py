@@ -17,6 +17,7 @@ from __future__ import annotations
 from typing import Any
 
 from fest.domains.base import FactoredEnv, build
+from fest.domains.check_env import check_env
 from fest.domains.coffee import CoffeeEnv
 from fest.domains.distractors import BASES, DistractorsEnv
 from fest.domains.example import ExampleEnv
@@ -33,6 +34,7 @@ __all__ = [
     "RoomEnv",
     "TaxiEnv",
     "TaxiLocEnv",
+    "check_env",
     "make",
 ]
 

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import inspect
 import math
-import numbers
 from bisect import bisect_right
 from collections.abc import Mapping, Sequence
 from itertools import accumulate
@@ -17,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from fest.checks import is_real
 from fest.errors import InvalidModelError, InvalidStateError, UnknownNameError
 from fest.models.factored import FactoredMDP, Variable
 from fest.models.mdp import MDP
@@ -34,8 +34,7 @@ def check_number(name: str, value: Any, low: float = -math.inf, high: float = ma
     InvalidModelError
         If ``value`` is not a finite real number in ``[low, high]``; names the option.
     """
-    if isinstance(value, bool) or not isinstance(value, numbers.Real) \
-            or not math.isfinite(value) or not low <= value <= high:
+    if not is_real(value) or not math.isfinite(value) or not low <= value <= high:
         raise InvalidModelError(f"option {name}={value!r} must be a number in [{low}, {high}]")
     return float(value)
 

@@ -1,4 +1,6 @@
-"""A base domain plus k irrelevant binary variables: the scalable domain (DESIGN.md).
+"""A base domain plus k irrelevant binary variables: the scalable domain.
+
+The contract is docs/internals.md#distractors; the choices are in docs/ambiguities.md#adapters.
 
 ## Description
 The base domain (``taxi`` or ``room``; any other fest domain but this one works too) with
@@ -48,12 +50,12 @@ that a base option can never clash with ``k`` or ``flip``).
 from __future__ import annotations
 
 import itertools
-import numbers
 from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
+from fest.checks import is_int
 from fest.domains.base import FactoredEnv, build, check_number
 from fest.domains.coffee import CoffeeEnv
 from fest.domains.example import ExampleEnv
@@ -139,7 +141,7 @@ class DistractorsEnv(FactoredEnv):
         if base not in BASES:
             raise UnknownNameError(f"option base={base!r} is not a base domain; expected one of "
                                    f"{sorted(BASES)}")
-        if isinstance(k, bool) or not isinstance(k, numbers.Integral) or k < 0:
+        if not is_int(k) or k < 0:
             raise InvalidModelError(f"option k={k!r} must be an integer >= 0")
         f = check_number("flip", flip, 0.0, 1.0)
         if base_options is not None and not isinstance(base_options, Mapping):

@@ -4,7 +4,7 @@
 Four states s1..s4 and four actions a1..a4 (thesis Sec. 2.1, Fig. 2.1). The figure is an
 image; the text gives only: a2 in s1 reaches s2 with 0.1, s4 with 0.6 and s3 with 0.3; a1
 in s1 stays in s1 with 0.6; s4 is the only terminal state. **Everything else is our
-completion** (THESIS-NOTES 18), chosen so that the optimal policy is not obvious:
+completion** (docs/ambiguities.md#example-mdp), chosen so that the optimal policy is not obvious:
 
 =====  =====================  ==================  ==========  ================
 state  a1                     a2                  a3          a4

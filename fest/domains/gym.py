@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import functools
 import math
-import numbers
 from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
+from fest.checks import is_int
 from fest.domains.base import FactoredEnv
 from fest.errors import InvalidModelError
 from fest.models.factored import ActionDBN, FactoredMDP, Tree, Variable
@@ -70,8 +70,7 @@ def _adapter_class() -> type:
             # one generator for both: gymnasium's np_random drives the fest domain
             self.fest_env.np_random = self.np_random
             options = dict(options or {})
-            if "state" in options and self._single and isinstance(options["state"],
-                                                                   numbers.Integral):
+            if "state" in options and self._single and is_int(options["state"]):
                 options["state"] = (options["state"],)
             obs, info = self.fest_env.reset(options=options)
             return self._to_gym(obs), info

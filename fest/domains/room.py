@@ -58,6 +58,7 @@ columns), ``success=0.8``, ``slip="diagonal"`` or ``"stay"``, ``step_reward=-0.0
 
 from __future__ import annotations
 
+from fest.checks import is_int
 from fest.domains.base import FactoredEnv, check_number
 from fest.errors import InvalidModelError
 from fest.models.factored import ActionDBN, FactoredMDP, Tree, Variable
@@ -80,7 +81,7 @@ class RoomEnv(FactoredEnv):
     def __init__(self, door: int = 5, wall: str = "cells", success: float = 0.8,
                  slip: str = "diagonal", step_reward: float = -0.01, goal_reward: float = 1.0,
                  gamma: float = 0.9) -> None:
-        if isinstance(door, bool) or not isinstance(door, int) or not 1 <= door <= SIZE:
+        if not is_int(door) or not 1 <= door <= SIZE:
             raise InvalidModelError(f"option door={door!r} must be a row in 1..{SIZE}")
         if wall not in ("cells", "thin"):
             raise InvalidModelError(f"option wall={wall!r} must be 'cells' or 'thin'")

@@ -23,10 +23,10 @@ y upwards, so R = (1, 5), G = (5, 5), Y = (1, 1), B = (4, 1). Gymnasium's (row, 
 Dom(Dest) = (R, G, B, Y), Dom(Pass) = (R, G, B, Y, T) (T: in the taxi), x, y in 1..5.
 ``taxi-loc``: ``Dest, Pass, loc`` with loc in 0..24 (:func:`xy_to_loc`).
 
-``Dest`` is the agent's **current target** (THESIS-NOTES 14, Table 4.2): the passenger's
-landmark before pickup, the real destination after. The real destination is therefore a
-parameter of the instance (``destination``), not part of the state before pickup; a
-legal pickup sets ``Dest`` to it. Valid states (101 of the 500 combinations):
+``Dest`` is the agent's **current target** (Table 4.2; docs/ambiguities.md#taxi): the
+passenger's landmark before pickup, the real destination after. The real destination is
+therefore a parameter of the instance (``destination``), not part of the state before
+pickup; a legal pickup sets ``Dest`` to it. Valid states (101 of the 500 combinations):
 
 - waiting: ``Pass = Dest = p`` for a landmark p other than the destination, any cell;
 - riding: ``Pass = T`` and ``Dest`` = the destination, any cell;
@@ -69,6 +69,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
+from fest.checks import is_int
 from fest.domains.base import FactoredEnv, check_number
 from fest.errors import InvalidModelError, UnknownNameError
 from fest.models.factored import ActionDBN, FactoredMDP, Tree, Variable
@@ -249,7 +250,7 @@ class TaxiEnv(FactoredEnv):
     def __init__(self, start: tuple[int, int] = (1, 1), passenger: str = "G",
                  destination: str = "R", step_reward: float = 0.0, gamma: float = 0.9) -> None:
         start = tuple(start)
-        if len(start) != 2 or not all(isinstance(c, int) and 1 <= c <= SIZE for c in start):
+        if len(start) != 2 or not all(is_int(c) and 1 <= c <= SIZE for c in start):
             raise InvalidModelError(f"option start={start!r} must be a cell (x, y) in 1..{SIZE}")
         x = Variable("x", tuple(range(1, SIZE + 1)))
         y = Variable("y", tuple(range(1, SIZE + 1)))
@@ -266,8 +267,7 @@ class TaxiLocEnv(FactoredEnv):
 
     def __init__(self, start: int = 5, passenger: str = "B", destination: str = "Y",
                  step_reward: float = 0.0, gamma: float = 0.9) -> None:
-        if isinstance(start, bool) or not isinstance(start, int) \
-                or not 0 <= start < SIZE * SIZE:
+        if not is_int(start) or not 0 <= start < SIZE * SIZE:
             raise InvalidModelError(f"option start={start!r} must be a cell number in 0..24")
         loc = Variable("loc", tuple(range(SIZE * SIZE)))
         fmdp = _taxi_model([loc], lambda s: loc_to_xy(s["loc"]),

@@ -27,6 +27,7 @@ from typing import Any
 
 import pandas as pd
 
+import fest
 from fest.errors import ResultsError
 from fest.learning.episode import EpisodeResult
 
@@ -70,8 +71,6 @@ def code_version() -> dict[str, str]:
     >>> sorted(v), len(v["sources"])
     (['sources', 'version'], 64)
     """
-    import fest
-
     root = Path(fest.__file__).resolve().parent
     digest = hashlib.sha256()
     for path in sorted(root.rglob("*.py")):

@@ -20,7 +20,7 @@ import os
 import re
 import warnings
 import zlib
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from concurrent.futures import Executor, ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -111,7 +111,8 @@ def _domain_name(env: Any) -> str:
 
 def run_one(domain: EnvSpec, method: str, run: int, episodes: int, seed: int,
             settings: Settings | None = None,
-            domain_options: Mapping[str, Any] | None = None) -> tuple[pd.DataFrame, Learner]:
+            domain_options: Mapping[str, Any] | None = None, *,
+            on_episode: Callable[[], object] | None = None) -> tuple[pd.DataFrame, Learner]:
     """Run ``run`` of :func:`run`, alone, and return its rows and its final learner.
 
     The learner keeps what was learned (``learner.learner.Q``, ``learner.structure``) for
@@ -127,6 +128,8 @@ def run_one(domain: EnvSpec, method: str, run: int, episodes: int, seed: int,
         The run index (>= 0), which selects the random streams.
     episodes, seed, settings, domain_options
         As in :func:`run`.
+    on_episode : callable, optional
+        Called with no argument after each episode (e.g. to advance a progress bar).
 
     Returns
     -------
@@ -157,6 +160,8 @@ def run_one(domain: EnvSpec, method: str, run: int, episodes: int, seed: int,
     for e in range(episodes):
         result = learner.run_episode(seed=env_seed if e == 0 else None)
         rows.append({"run": run, "episode": e + 1, **dataclasses.asdict(result)})
+        if on_episode is not None:
+            on_episode()
     return pd.DataFrame(rows, columns=list(COLUMNS)), learner
 
 
@@ -188,7 +193,7 @@ def run(domain: EnvSpec, method: str, runs: int, episodes: int, seed: int,
     domain_options : mapping, optional
         Keyword options for ``fest.make`` or the factory.
     progress : bool
-        Show a tqdm progress bar over runs.
+        Show a tqdm progress bar over the episodes of all runs (the run in its postfix).
     keep : bool
         Also return the final learner of every run (its Q table and structure).
 
@@ -221,12 +226,17 @@ def run(domain: EnvSpec, method: str, runs: int, episodes: int, seed: int,
         make_env(domain, domain_options)  # fail fast on an unknown name or option
     runs = _count("runs", runs, 1)
     tables, learners = [], []
-    for r in _progress(range(runs), progress,
-                       desc=f"{method} on {getattr(domain, '__name__', domain)}"):
-        table, learner = run_one(domain, method, r, episodes, seed, settings, domain_options)
-        tables.append(table)
-        if keep:
-            learners.append(learner)
+    episodes = _count("episodes", episodes, 1)
+    name = getattr(domain, "__name__", domain)
+    with _progress(None, progress, total=runs * episodes, unit="episode",
+                   desc=f"{method} on {name}") as bar:
+        for r in range(runs):
+            bar.set_postfix_str(f"run {r + 1}/{runs}", refresh=False)
+            table, learner = run_one(domain, method, r, episodes, seed, settings,
+                                     domain_options, on_episode=bar.update)
+            tables.append(table)
+            if keep:
+                learners.append(learner)
     df = pd.concat(tables, ignore_index=True)
     return (df, learners) if keep else df
 

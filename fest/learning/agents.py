@@ -18,7 +18,7 @@ from fest.domains import make
 from fest.errors import InvalidSettingsError, UnknownNameError
 from fest.learning.episode import EpisodeResult
 from fest.learning.hexq import HEXQ
-from fest.learning.policies import _factored_epsilon_greedy
+from fest.learning.policies import factored_epsilon_greedy
 from fest.learning.qlearning import QLearning
 from fest.settings import Settings
 from fest.structures.est import Cursor, ExtendedSequenceTree, SequenceStructure, update_tree
@@ -27,6 +27,7 @@ from fest.structures.history import History
 
 __all__ = [
     "METHODS",
+    "METHOD_LABELS",
     "EpisodeResult",
     "Learner",
     "check_method",
@@ -48,6 +49,9 @@ METHODS = {
     "fest-exact": "Q(lambda) with Factored-EST, mode 'exact'",
     "hexq": "HEXQ (Alg. 6): discovered hierarchy, sub-MDPs solved by SMDP Q-learning",
 }
+#: Names of the methods as the thesis writes them (figures, tables, messages).
+METHOD_LABELS = {"q": "Q-learning", "est": "EST", "fest": "factored-EST",
+                 "fest-exact": "factored-EST (exact)", "hexq": "HEXQ"}
 
 
 def check_method(method: object) -> str:
@@ -80,13 +84,13 @@ class Learner:
     Action selection per step (SELECT-ACTION of Alg. 13):
 
     - while active, follow the child whose continuation contains the observed state with
-      the largest R (``Cursor.next_action``); no exploration while active (THESIS-NOTES 5);
+      the largest R (``Cursor.next_action``); no exploration while active;
     - when no child matches, deactivate and choose by factored epsilon-greedy (Alg. 14) in
       the same step; choosing a_M activates the structure at that root child.
 
-    Q is updated on every primitive step, whoever chose the action (THESIS-NOTES 6); the
-    structure only biases behaviour. Watkins' trace cut applies to any action that is not
-    greedy in Q, tree-chosen ones included (:meth:`QLearning.next_action`).
+    Q is updated on every primitive step, whoever chose the action; the structure only
+    biases behaviour (docs/ambiguities.md#learning-loop). Watkins' trace cut applies to any
+    action that is not greedy in Q, tree-chosen ones included (:meth:`QLearning.next_action`).
 
     Parameters
     ----------
@@ -135,8 +139,8 @@ class Learner:
                     cursor = None
             if a is None:  # lines 14-23
                 # unchecked: epsilon is a validated setting, Q rows finite (QLearning.update)
-                choice = _factored_epsilon_greedy(s, self.structure, q.values(s), st.epsilon,
-                                                  self.rng)
+                choice = factored_epsilon_greedy(s, self.structure, q.values(s), st.epsilon,
+                                                 self.rng, check=False)
                 a = choice.action
                 if choice.meta:
                     start = time.perf_counter()

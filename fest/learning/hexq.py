@@ -42,9 +42,10 @@ from typing import Any
 import networkx as nx
 import numpy as np
 
+from fest.checks import check_int, is_int, is_real
 from fest.errors import InvalidModelError, InvalidSettingsError
 from fest.learning.episode import EpisodeResult
-from fest.learning.policies import epsilon_greedy
+from fest.learning.policies import factored_epsilon_greedy
 from fest.settings import Settings
 
 __all__ = ["HEXQ", "Exit", "HEXQError", "Level", "Transition", "explore", "variable_order"]
@@ -153,8 +154,7 @@ def explore(envs: Sequence[Any], steps: int, rng: np.random.Generator,
     """
     if not envs:
         raise HEXQError("exploration needs at least one environment, got none")
-    if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
-        raise InvalidSettingsError(f"exploration steps must be an integer >= 1, got {steps!r}")
+    check_int("exploration steps", steps, minimum=1)
     starts = [[s for s in env.valid_states() if not env.is_terminal(s)] if random_starts
               else None for env in envs]
     seeded: set[int] = set()
@@ -397,12 +397,8 @@ class HEXQ:
         settings = Settings() if settings is None else settings
         if not isinstance(settings, Settings):
             raise InvalidSettingsError(f"settings must be a fest.Settings, got {settings!r}")
-        if isinstance(exploration_steps, bool) or not isinstance(exploration_steps, int) \
-                or exploration_steps < 1:
-            raise InvalidSettingsError(
-                f"exploration_steps must be an integer >= 1, got {exploration_steps!r}")
-        if isinstance(exit_reward, bool) or not isinstance(exit_reward, (int, float)) \
-                or not math.isfinite(exit_reward):
+        exploration_steps = check_int("exploration_steps", exploration_steps, minimum=1)
+        if not is_real(exit_reward) or not math.isfinite(exit_reward):
             raise InvalidSettingsError(f"exit_reward must be a finite number, got {exit_reward!r}")
         if rng is not None and not isinstance(rng, (np.random.Generator, int, np.integer)):
             raise InvalidSettingsError(f"rng must be a numpy Generator or a seed, got {rng!r}")
@@ -513,8 +509,7 @@ class HEXQ:
         return self.env.actions[a] if level == 1 else f"exit {a}"
 
     def _level(self, level: int) -> Level:
-        if isinstance(level, bool) or not isinstance(level, int) \
-                or not 1 <= level <= len(self.levels):
+        if not is_int(level) or not 1 <= level <= len(self.levels):
             raise InvalidSettingsError(
                 f"level {level!r} is not one of 1..{len(self.levels)} (call discover() first)")
         return self.levels[level - 1]
@@ -573,8 +568,10 @@ class HEXQ:
 
     # -- execution (Alg. 6) -------------------------------------------------------------
     def _choose(self, row: np.ndarray, allowed: list[int], explore: bool) -> int:
+        # epsilon-greedy unchecked: epsilon is a validated setting, the E rows stay finite
         eps = self.settings.epsilon if explore else 0.0
-        return allowed[epsilon_greedy(row[allowed], eps, self.rng)]
+        choice = factored_epsilon_greedy((), None, row[allowed], eps, self.rng, check=False)
+        return allowed[choice.action]
 
     def _execute(self, e: int, a: int, run: _Run, learn: bool) -> tuple[float, int]:
         """EXECUTE-HEXQ(e, s, a) (Alg. 6): returns (discounted reward, primitive steps).

@@ -3,10 +3,10 @@
 Every function takes the action values of one state and a ``numpy.random.Generator``; ties
 between maximal values are broken uniformly at random (Alg. 14 line 18).
 
-The public functions check their input; the learning loop calls the unchecked
-:func:`_factored_epsilon_greedy` per step with values it keeps valid itself (its epsilon is a
-validated Settings field, its Q rows finite vectors), since the checks were about half of a
-Q-learning step.
+The public functions check their input; the learning loop calls
+:func:`factored_epsilon_greedy` per step with ``check=False`` and values it keeps valid itself
+(its epsilon is a validated Settings field, its Q rows finite vectors), since the checks were
+about half of a Q-learning step.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from typing import Protocol
 
 import numpy as np
 
+from fest.checks import check_real, is_real
 from fest.errors import InvalidSettingsError
 
 __all__ = [
@@ -41,11 +42,6 @@ def _values(q_values: np.ndarray) -> np.ndarray:
     if not np.all(np.isfinite(q)):
         raise InvalidSettingsError(f"action values must be finite, got {q.tolist()}")
     return q
-
-
-def _check_probability(name: str, value: float) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 <= value <= 1:
-        raise InvalidSettingsError(f"{name} must be a number in [0, 1], got {value!r}")
 
 
 def greedy(q_values: np.ndarray, rng: np.random.Generator) -> int:
@@ -97,7 +93,7 @@ def epsilon_greedy(q_values: np.ndarray, epsilon: float, rng: np.random.Generato
     >>> epsilon_greedy(np.array([0.0, 2.0, 1.0]), 0.0, np.random.default_rng(1))
     1
     """
-    _check_probability("epsilon", epsilon)
+    check_real("epsilon", epsilon, low=0.0, high=1.0)
     q = _values(q_values)
     if rng.random() < epsilon:
         return int(rng.integers(q.size))
@@ -130,8 +126,7 @@ def boltzmann_probabilities(q_values: np.ndarray, temperature: float) -> np.ndar
     >>> boltzmann_probabilities(np.array([0.0, np.log(3.0)]), 1.0).round(6).tolist()
     [0.25, 0.75]
     """
-    if isinstance(temperature, bool) or not isinstance(temperature, (int, float)) \
-            or not math.isfinite(temperature) or temperature <= 0:
+    if not is_real(temperature) or not math.isfinite(temperature) or temperature <= 0:
         raise InvalidSettingsError(f"temperature must be a number > 0, got {temperature!r}")
     q = _values(q_values)
     z = np.exp((q - q.max()) / temperature)
@@ -171,17 +166,18 @@ class Choice:
 
 
 def factored_epsilon_greedy(state: tuple[int, ...], structure: _Structure | None,
-                            q_values: np.ndarray, epsilon: float,
-                            rng: np.random.Generator) -> Choice:
+                            q_values: np.ndarray, epsilon: float, rng: np.random.Generator,
+                            *, check: bool = True) -> Choice:
     """FACTORED-epsilon-GREEDY (Alg. 14), used for EST and Factored-EST alike (Sec. 4.1).
 
     The candidates are the |A| primitive actions, valued Q(s, a), plus the meta-action a_M
     when ``structure.actions_at(state)`` is not empty: the root choice with the largest
     stored R among those whose continuation contains ``state`` (lines 6-12), valued by that
-    R, not by a learned Q (THESIS-NOTES 4). With probability epsilon a candidate is drawn
-    uniformly from the |A| + 1 (line 16); otherwise one of maximal value, ties uniformly
-    (line 18). a_M stays a distinct candidate even when its action is also the greedy
-    primitive, so it doubles that action's weight in the random branch and in ties.
+    R, not by a learned Q (docs/ambiguities.md#meta-actions). With probability epsilon a
+    candidate is drawn uniformly from the |A| + 1 (line 16); otherwise one of maximal
+    value, ties uniformly (line 18). a_M stays a distinct candidate even when its action is
+    also the greedy primitive, so it doubles that action's weight in the random branch and
+    in ties.
 
     Parameters
     ----------
@@ -194,6 +190,9 @@ def factored_epsilon_greedy(state: tuple[int, ...], structure: _Structure | None
     epsilon : float
         In [0, 1].
     rng : numpy.random.Generator
+    check : bool
+        False when the caller guarantees ``epsilon`` in [0, 1] and ``q_values`` a finite
+        non-empty 1-d array (the learning loop, per step: a Settings field and its Q rows).
 
     Returns
     -------
@@ -204,7 +203,7 @@ def factored_epsilon_greedy(state: tuple[int, ...], structure: _Structure | None
     Raises
     ------
     InvalidSettingsError
-        If ``epsilon`` is outside [0, 1] or the values are malformed.
+        If ``epsilon`` is outside [0, 1] or the values are malformed (unless ``check=False``).
 
     Examples
     --------
@@ -216,14 +215,9 @@ def factored_epsilon_greedy(state: tuple[int, ...], structure: _Structure | None
     >>> factored_epsilon_greedy((0,), None, np.array([0.0, 1.0]), 0.0, np.random.default_rng(0))
     Choice(action=1, meta=False, value=1.0)
     """
-    _check_probability("epsilon", epsilon)
-    return _factored_epsilon_greedy(state, structure, _values(q_values), epsilon, rng)
-
-
-def _factored_epsilon_greedy(state: tuple[int, ...], structure: _Structure | None,
-                             q_values: np.ndarray, epsilon: float,
-                             rng: np.random.Generator) -> Choice:
-    """:func:`factored_epsilon_greedy` without the checks of epsilon and the values."""
+    if check:
+        check_real("epsilon", epsilon, low=0.0, high=1.0)
+        q_values = _values(q_values)
     values = q_values.tolist()
     n_actions = len(values)
     choices = structure.actions_at(state) if structure is not None else []

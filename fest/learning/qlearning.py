@@ -1,8 +1,8 @@
 """Tabular Q-learning (Alg. 3) and Watkins Q(lambda) with eligibility traces.
 
-Table 4.1 lists lambda = 0.9 while Alg. 3 is one-step Q-learning (THESIS-NOTES 3); the
-learner below is Watkins Q(lambda) (Watkins 1989; Sutton & Barto 1998, Sec. 7.6) and is
-exactly Alg. 3 for ``settings.lambda_ == 0``.
+Table 4.1 lists lambda = 0.9 while Alg. 3 is one-step Q-learning; the learner below is
+Watkins Q(lambda) (Watkins 1989; Sutton & Barto 1998, Sec. 7.6) and is exactly Alg. 3 for
+``settings.lambda_ == 0`` (docs/ambiguities.md#q-lambda).
 """
 
 from __future__ import annotations
@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from fest.checks import check_int, is_int, is_real
 from fest.errors import InvalidActionError, InvalidHistoryError
 from fest.settings import Settings
 
@@ -36,9 +37,7 @@ class QTable:
     """
 
     def __init__(self, n_actions: int) -> None:
-        if isinstance(n_actions, bool) or not isinstance(n_actions, int) or n_actions < 1:
-            raise InvalidActionError(f"n_actions must be an integer >= 1, got {n_actions!r}")
-        self.n_actions = n_actions
+        self.n_actions = check_int("n_actions", n_actions, minimum=1, error=InvalidActionError)
         self.table: dict[State, np.ndarray] = {}
 
     def __getitem__(self, state: State) -> np.ndarray:
@@ -128,11 +127,12 @@ class QLearning:
             action choices of :mod:`fest.learning.agents` rely on finite rows without checking
             them).
         """
-        if isinstance(action, bool) or not 0 <= action < self.Q.n_actions:
+        # the exact-class tests spare a learning step the slower abstract-type checks
+        if (action.__class__ is not int and not is_int(action)) \
+                or not 0 <= action < self.Q.n_actions:
             raise InvalidActionError(
                 f"action {action!r} is not in range({self.Q.n_actions})")
-        if isinstance(reward, bool) or not isinstance(reward, (int, float, np.number)) \
-                or not math.isfinite(reward):
+        if (reward.__class__ is not float and not is_real(reward)) or not math.isfinite(reward):
             raise InvalidHistoryError(f"reward must be a finite number, got {reward!r}")
         s = self.settings
         target = reward if terminated else reward + s.gamma * float(self.Q[next_state].max())

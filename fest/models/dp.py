@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
+from fest.checks import check_int
 from fest.errors import InvalidMDPError
 from fest.models.mdp import MDP
 
-__all__ = ["Solution", "greedy_policy", "policy_evaluation", "policy_iteration", "value_iteration"]
+__all__ = ["Solution", "greedy_policy", "policy_evaluation", "policy_iteration", "shortest_steps",
+           "solve_domain", "start_state_value", "value_iteration"]
 
 #: A policy change in Alg. 1 line 17 needs this much improvement; without it two actions of
 #: equal value can swap forever and ``stable`` never becomes true.
@@ -65,8 +69,8 @@ def value_iteration(mdp: MDP, theta: float = 1e-8, max_iterations: int = 100_000
 
     Repeats Bellman optimality backups ``V(s) <- max_a sum_s' P (R + gamma V(s'))`` until the
     largest change of a sweep is at most ``theta``. Line 8 of the listing writes ``pi(s)``
-    inside the sum where the max over actions is meant (THESIS-NOTES item 11); line 13 is the
-    greedy policy. Terminal states keep the value 0.
+    inside the sum where the max over actions is meant (docs/ambiguities.md#alg2-line8); line
+    13 is the greedy policy. Terminal states keep the value 0.
 
     Parameters
     ----------
@@ -250,9 +254,7 @@ def _check_solver_args(mdp: MDP, theta: float, max_iterations: int) -> None:
         raise InvalidMDPError(f"expected a fest.models.mdp.MDP, got {type(mdp).__name__}")
     if not theta > 0:
         raise InvalidMDPError(f"theta must be > 0, got {theta!r}")
-    if isinstance(max_iterations, bool) or not isinstance(max_iterations, int) \
-            or max_iterations < 1:
-        raise InvalidMDPError(f"max_iterations must be an integer >= 1, got {max_iterations!r}")
+    check_int("max_iterations", max_iterations, minimum=1, error=InvalidMDPError)
 
 
 def _initial_values(mdp: MDP, V0: np.ndarray | None) -> np.ndarray:
@@ -277,3 +279,88 @@ def _check_policy(mdp: MDP, policy: np.ndarray) -> np.ndarray:
         raise InvalidMDPError(
             f"policy[{s}] = {policy[s]} is not an action in 0..{mdp.n_actions - 1}")
     return policy
+
+
+def start_state_value(env: Any, values: np.ndarray) -> float:
+    """Expected value of the start state: ``sum_s p(s) V(s)`` over ``env.initial_distribution()``.
+
+    Parameters
+    ----------
+    env : fest.domains.base.FactoredEnv
+        An enumerable environment (``initial_distribution``, ``state_index``).
+    values : ndarray, shape (S,)
+        State values in the order of ``env.to_mdp()``.
+    """
+    return float(sum(p * values[env.state_index(obs)] for obs, p in env.initial_distribution()))
+
+
+def solve_domain(env: Any, theta: float = 1e-8) -> dict[str, Any]:
+    """Solve an environment exactly with value iteration (Alg. 2): one row of a summary table.
+
+    Parameters
+    ----------
+    env : fest.domains.base.FactoredEnv
+        An enumerable environment (``to_mdp`` must succeed).
+    theta : float
+        Stopping threshold of :func:`value_iteration`.
+
+    Returns
+    -------
+    dict
+        ``domain, states, actions, gamma, start_value, iterations, converged, build_seconds,
+        solve_seconds``: ``build_seconds`` is the wall time of ``env.to_mdp()``,
+        ``solve_seconds`` that of value iteration.
+
+    Raises
+    ------
+    fest.errors.StateSpaceTooLargeError
+        If the environment cannot be enumerated.
+    """
+    started = time.perf_counter()
+    mdp = env.to_mdp()
+    built = time.perf_counter()
+    solution = value_iteration(mdp, theta=theta)
+    solved = time.perf_counter()
+    return {"domain": env.name, "states": mdp.n_states, "actions": mdp.n_actions,
+            "gamma": mdp.gamma, "start_value": start_state_value(env, solution.values),
+            "iterations": solution.iterations, "converged": solution.converged,
+            "build_seconds": built - started, "solve_seconds": solved - built}
+
+
+def shortest_steps(env: Any) -> float:
+    """Fewest steps from the start to a terminal state, by breadth-first search on the model.
+
+    For a deterministic domain (taxi, taxi-loc) this is the step count of the optimal
+    policy; several start states are weighted by their probability.
+
+    Parameters
+    ----------
+    env : fest.domains.base.FactoredEnv
+        An enumerable environment.
+
+    Raises
+    ------
+    InvalidMDPError
+        If no terminal state is reachable from a start state.
+
+    Examples
+    --------
+    >>> import fest
+    >>> shortest_steps(fest.make("taxi")), shortest_steps(fest.make("taxi-loc"))
+    (18.0, 15.0)
+    """
+    mdp = env.to_mdp()
+    reachable = (mdp.P > 0).any(axis=0)
+    total = 0.0
+    for obs, p in env.initial_distribution():
+        start = env.state_index(obs)
+        seen, frontier, steps = {start}, [start], 0
+        while frontier and not mdp.terminal[frontier].any():
+            steps += 1
+            frontier = sorted({int(t) for s in frontier for t in np.flatnonzero(reachable[s])}
+                              - seen)
+            seen.update(frontier)
+        if not frontier:
+            raise InvalidMDPError(f"{env.name}: no terminal state reachable from {obs}")
+        total += p * steps
+    return total

@@ -6,6 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from fest.checks import check_real, is_int
 from fest.errors import InvalidMDPError
 
 __all__ = ["MDP", "ROW_TOLERANCE"]
@@ -85,14 +86,11 @@ class MDP:
                 f"P[a={a}, s={s}] sums to {sums[a, s]:.12g}, expected 1 "
                 f"(tolerance {ROW_TOLERANCE:g})")
         self.terminal = _terminal_mask(terminal, n_states)
-        if isinstance(gamma, bool) or not isinstance(gamma, (int, float, np.floating)) \
-                or not 0.0 <= gamma <= 1.0:
-            raise InvalidMDPError(f"gamma must be a number in [0, 1], got {gamma!r}")
-        if gamma == 1.0 and not self.terminal.any():
+        self.gamma = check_real("gamma", gamma, 0.0, 1.0, error=InvalidMDPError)
+        if self.gamma == 1.0 and not self.terminal.any():
             raise InvalidMDPError("gamma = 1 needs at least one terminal state")
         self.P = P
         self.R = R
-        self.gamma = float(gamma)
         self.r = (P * R).sum(axis=2) if R.ndim == 3 else R.copy()
         self.states = _labels(states, n_states, "s", "states")
         self.actions = _labels(actions, n_actions, "a", "actions")
@@ -144,7 +142,7 @@ def _terminal_mask(terminal: Sequence[int] | np.ndarray | None, n_states: int) -
         return arr.copy()
     mask = np.zeros(n_states, dtype=bool)
     for s in arr.ravel().tolist():
-        if not isinstance(s, int) or not 0 <= s < n_states:
+        if not is_int(s) or not 0 <= s < n_states:
             raise InvalidMDPError(f"terminal state {s!r} is not in 0..{n_states - 1}")
         mask[s] = True
     return mask

@@ -1,4 +1,4 @@
-"""Lazy decay of eligibilities: decay on read, expire from a priority queue (DESIGN.md).
+"""Lazy decay of eligibilities: decay on read, expire from a priority queue.
 
 The sequence structures multiply every stored eligibility (psi of edges, xi of states) by a
 decay factor at each tree update and prune what falls below a threshold (Alg. 5, Alg. 15).
@@ -12,11 +12,13 @@ Powers come from a cached table ``P[k] = P[k - 1] * decay`` (repeated multiplica
 ``decay ** k``: a value written once and never touched again then reads exactly as the
 eager structure computes it, ``((v * d) * d) ...``. After a second write the two differ in
 the last bits (``v * P[k]`` against ``k`` separate roundings, relative ``<= k`` ulp), which
-``tests/test_factored_est_lazy.py`` bounds by 1e-12.
+``tests/test_factored_est_lazy.py`` bounds by 1e-12. The contract is docs/internals.md#decay;
+what "the same numbers" means here, docs/ambiguities.md#lazy-decay-est.
 
 :class:`DecayedValue` is the descriptor a stored item uses to read and write such a value as
 a plain attribute (``leaf.xi += 1.0``). Both are independent of the structure, so
-ExtendedSequenceTree can reuse them.
+ExtendedSequenceTree can reuse them. :class:`Saved` is such a value as a saved structure holds
+it; :func:`saved` and :func:`restore` read and write it, the stamp included.
 """
 
 from __future__ import annotations
@@ -24,11 +26,13 @@ from __future__ import annotations
 import heapq
 import math
 from collections.abc import Hashable
-from typing import Any
+from typing import Any, NamedTuple
 
-from fest.errors import InvalidSettingsError
+from fest.checks import check_int, is_int, is_real
+from fest.errors import InvalidModelError, InvalidSettingsError
 
-__all__ = ["DECAYS", "DecayedValue", "LazyDecay", "RawSlots", "check_decay"]
+__all__ = ["DECAYS", "DecayedValue", "LazyDecay", "RawSlots", "Saved", "check_decay", "restore",
+           "saved"]
 
 #: How a structure decays psi and xi: every value at every update, or on read.
 DECAYS = ("eager", "lazy")
@@ -42,10 +46,9 @@ def check_decay(decay: float, threshold: float, name: str = "decay") -> None:
     InvalidSettingsError
         Naming the bad value (``name`` is the decay's name in the message, e.g. "xi_decay").
     """
-    if isinstance(decay, bool) or not isinstance(decay, (int, float)) or not 0.0 < decay <= 1.0:
+    if not is_real(decay) or not 0.0 < decay <= 1.0:
         raise InvalidSettingsError(f"{name} must be in (0, 1], got {decay!r}")
-    if isinstance(threshold, bool) or not isinstance(threshold, (int, float)) \
-            or not threshold >= 0.0:
+    if not is_real(threshold) or not threshold >= 0.0:
         raise InvalidSettingsError(f"threshold must be >= 0, got {threshold!r}")
 
 
@@ -124,14 +127,51 @@ class LazyDecay:
             k += 1
         return stamp + k
 
+    def restore(self, now: int) -> None:
+        """Set the update count of a clock that holds no value yet (loading a saved structure).
+
+        Raises
+        ------
+        InvalidModelError
+            If the clock holds values already or ``now`` is not an integer >= 0.
+        """
+        if self._token:
+            raise InvalidModelError("only a clock that holds no value can be restored")
+        self.now = check_int("update count", now, minimum=0, error=InvalidModelError)
+
     def touch(self, key: Hashable, value: float) -> int:
         """Record that ``key`` now holds ``value``; return the stamp (``now``) to store with it.
 
         Earlier records of ``key`` become stale; the queue is compacted when stale records
         outnumber live ones, so its length stays O(live keys).
         """
+        return self._record(key, value, self.now)
+
+    def rewrite(self, key: Hashable, value: float, stamp: int) -> int:
+        """Record that ``key`` holds ``value`` as written at update ``stamp`` (a saved value).
+
+        Returns
+        -------
+        int
+            ``stamp``, to store with the value.
+
+        Raises
+        ------
+        InvalidModelError
+            If ``stamp`` is not an update count in ``[0, now]``, or the value would have
+            been pruned by now.
+        """
+        if not is_int(stamp) or not 0 <= stamp <= self.now:
+            raise InvalidModelError(f"stamp {stamp!r} is not an update count in [0, {self.now}]")
+        when = self.expiry(value, stamp)
+        if when is not None and when <= self.now:
+            raise InvalidModelError(f"{value!r} written at update {stamp} would have been "
+                                    f"pruned by update {when}")
+        return self._record(key, value, stamp)
+
+    def _record(self, key: Hashable, value: float, stamp: int) -> int:
         self._seq += 1
-        when = self.expiry(value, self.now)
+        when = self.expiry(value, stamp)
         if when is None:
             self._token.pop(key, None)
         else:
@@ -140,7 +180,7 @@ class LazyDecay:
             if len(self._heap) > 2 * len(self._token) + 64:
                 self._heap = [r for r in self._heap if self._token.get(r[2]) == r[1]]
                 heapq.heapify(self._heap)
-        return self.now
+        return stamp
 
     def forget(self, key: Hashable) -> None:
         """Drop ``key`` (its item was removed); unknown keys are ignored."""
@@ -218,3 +258,63 @@ class RawSlots:
     def __setstate__(self, state: dict[str, Any]) -> None:
         for name, value in state.items():
             setattr(self, name, value)
+
+
+class Saved(NamedTuple):
+    """A psi or xi as a saved structure holds it.
+
+    Under eager decay ``value`` is the value and ``stamp`` None; under lazy decay ``value``
+    is the value as last written and ``stamp`` the update count of that write.
+    """
+
+    value: float
+    stamp: int | None = None
+
+
+def _decays_lazily(item: Any, name: str) -> bool:
+    return isinstance(getattr(type(item), name, None), DecayedValue)
+
+
+def saved(item: Any, name: str) -> Saved:
+    """The attribute ``name`` (psi or xi) of ``item`` as :class:`Saved`.
+
+    Examples
+    --------
+    >>> class Item(RawSlots):
+    ...     __slots__ = ("_clock", "_stamp", "_value")
+    ...     xi = DecayedValue()
+    ...     def __init__(self, clock):
+    ...         self._clock = clock
+    ...         self.xi = 1.0
+    >>> clock = LazyDecay(0.5, threshold=0.1)
+    >>> _ = clock.advance(); item = Item(clock); _ = clock.advance()
+    >>> item.xi, saved(item, "xi")
+    (0.5, Saved(value=1.0, stamp=1))
+    """
+    if _decays_lazily(item, name):
+        return Saved(item._value, item._stamp)
+    return Saved(getattr(item, name))
+
+
+def restore(item: Any, name: str, value: Saved) -> None:
+    """Write a :class:`Saved` value into ``item.<name>``, at its stamp if it decays lazily.
+
+    Raises
+    ------
+    InvalidModelError
+        If the value is not a number, has a stamp where the attribute decays eagerly or
+        none where it decays lazily, or (:meth:`LazyDecay.rewrite`) its stamp does not fit
+        the clock.
+    """
+    if not is_real(value.value):
+        raise InvalidModelError(f"{name} {value.value!r} is not a number")
+    lazy = _decays_lazily(item, name)
+    if (value.stamp is not None) != lazy:
+        raise InvalidModelError(f"{name} {tuple(value)!r} needs "
+                                f"{'a stamp' if lazy else 'no stamp'} under "
+                                f"{'lazy' if lazy else 'eager'} decay")
+    if value.stamp is None:
+        setattr(item, name, float(value.value))
+        return
+    item._stamp = item._clock.rewrite(item, float(value.value), value.stamp)
+    item._value = float(value.value)

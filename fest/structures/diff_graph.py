@@ -12,8 +12,8 @@ Choices (docs/ambiguities.md):
 - Labels are unique per graph (Alg. 9 line 4 looks a label up anywhere in the graph,
   so "add a neighbour" at line 11 links to the node of that label, creating it when
   missing).
-- Alg. 9 line 10 reads ``i < k`` (THESIS-NOTES 2): with ``i < k - 1`` the last pair of
-  a difference set is never linked.
+- Alg. 9 line 10 reads ``i < k`` (docs/ambiguities.md#alg9-line10): with ``i < k - 1``
+  the last pair of a difference set is never linked.
 - Entries of one node are unique per key: ``(link, None)`` in the thesis' linking, or
   ``(link, S)`` when the caller keys by the whole difference set (Factored-EST mode
   "exact"). Adding a set whose last node already holds the key returns that entry
@@ -22,12 +22,13 @@ Choices (docs/ambiguities.md):
 
 from __future__ import annotations
 
-from collections.abc import Callable, Collection, Iterator, Mapping, Sequence
+from collections.abc import Callable, Collection, Iterable, Iterator, Mapping, Sequence
 from typing import Any
 
 import networkx as nx
 
-from fest.errors import InvalidStateError
+from fest.checks import is_int
+from fest.errors import InvalidModelError, InvalidStateError
 from fest.structures.decay import check_decay
 from fest.structures.initial_tree import StoredValue, value_label
 
@@ -74,8 +75,7 @@ def _check_diff(S: Sequence[Sequence[int]]) -> Diff:
     """``S`` as a difference set sorted by strictly increasing variable index."""
     S = tuple(tuple(pair) for pair in S)
     for i, pair in enumerate(S):
-        if len(pair) != 2 or any(isinstance(v, bool) or not isinstance(v, int) or v < 0
-                                 for v in pair):
+        if len(pair) != 2 or any(not is_int(v) or v < 0 for v in pair):
             raise InvalidStateError(
                 f"difference set {S!r} holds {pair!r}, expected (variable, value) indices")
         if i and pair[0] <= S[i - 1][0]:
@@ -92,6 +92,12 @@ class DifferenceGraph:
     new_entry : callable, optional
         Makes a new entry as ``new_entry(link, R, key)``; default :class:`Entry`
         (Factored-EST's lazy decay passes an entry type whose xi decays on read).
+
+    Notes
+    -----
+    :meth:`add`, :meth:`find` and :meth:`update` check their arguments unless called with
+    ``check=False``, as Factored-EST does at every step with difference sets it built
+    (:func:`~fest.structures.history.state_diff`) and settings it has validated already.
 
     Examples
     --------
@@ -142,7 +148,7 @@ class DifferenceGraph:
         return node
 
     def add(self, S: Sequence[Sequence[int]], link: object, R: float,
-            key: Diff | None = None) -> tuple[Entry, bool]:
+            key: Diff | None = None, *, check: bool = True) -> tuple[Entry, bool]:
         """ADD-STATE-DIFF (Alg. 9, with ``i < k`` at line 10): store ``S`` for ``link``.
 
         Parameters
@@ -152,7 +158,8 @@ class DifferenceGraph:
         link : object
             The entry's link (compared by identity or equality, used as a dict key).
         R : float
-            Discounted return for the new entry (the history's R[i]: THESIS-NOTES 2).
+            Discounted return for the new entry (the history's R[i]:
+            docs/ambiguities.md#alg12-line30).
         key : tuple or None
             Extra key of the entry: None in the thesis' linking, ``S`` in mode "exact".
 
@@ -165,9 +172,10 @@ class DifferenceGraph:
         Raises
         ------
         InvalidStateError
-            If ``S`` is not sorted (variable, value) index pairs with distinct variables.
+            If ``S`` is not sorted (variable, value) index pairs with distinct variables
+            (unless ``check=False``).
         """
-        S = _check_diff(S)
+        S = _check_diff(S) if check else S
         current = None  # line 2
         for i, label in enumerate(S):  # line 3
             current = self._node(label)  # lines 4-9
@@ -183,7 +191,7 @@ class DifferenceGraph:
         return entry, True
 
     def find(self, S: Sequence[Sequence[int]], link: object,
-             key: Diff | None = None) -> Entry | None:
+             key: Diff | None = None, *, check: bool = True) -> Entry | None:
         """The entry for ``S`` and ``link`` if the graph contains ``S`` (Sec. 3.2 bullets).
 
         ``S`` is contained when a node exists for every label, each label's node links
@@ -198,15 +206,62 @@ class DifferenceGraph:
         Raises
         ------
         InvalidStateError
-            If ``S`` is not sorted (variable, value) index pairs with distinct variables.
+            If ``S`` is not sorted (variable, value) index pairs with distinct variables
+            (unless ``check=False``).
         """
-        S = _check_diff(S)
-        labels = S or (EMPTY,)
+        labels = (_check_diff(S) if check else S) or (EMPTY,)
         for i, label in enumerate(labels):
             node = self.nodes.get(label)
             if node is None or (i + 1 < len(labels) and labels[i + 1] not in node.out):
                 return None
         return node.D.get((link, key))
+
+    def restore_nodes(self, links: Mapping[Label, Iterable[Label]]) -> None:
+        """Rebuild the nodes of an empty graph with their links (loading a saved graph).
+
+        Parameters
+        ----------
+        links : mapping of label to labels
+            Every node's label and the labels its links lead to.
+
+        Raises
+        ------
+        InvalidModelError
+            If the graph has nodes already or a link leads to a label not given.
+        InvalidStateError
+            If a label is neither :data:`EMPTY` nor a (variable, value) index pair.
+        """
+        if self.nodes:
+            raise InvalidModelError("only an empty graph can be restored")
+        for label, out in links.items():
+            label = _check_diff((label,))[0] if label != EMPTY else EMPTY
+            self._node(label).out = {tuple(target) for target in out}
+        for label, node in self.nodes.items():
+            if not node.out <= self.nodes.keys():
+                raise InvalidModelError(f"a link of graph node {label} leads to "
+                                        f"{sorted(node.out - self.nodes.keys())}, not stored")
+
+    def restore_entry(self, label: Label, link: object, R: float,
+                      key: Diff | None = None) -> Entry:
+        """Rebuild one entry ``(link, R, xi 1)`` of the node ``label`` (loading a saved graph).
+
+        Returns
+        -------
+        Entry
+            The new entry (its xi is set by the caller).
+
+        Raises
+        ------
+        InvalidModelError
+            If the graph has no node ``label`` or the node holds the key ``(link, key)``.
+        """
+        node = self.nodes.get(label)
+        if node is None:
+            raise InvalidModelError(f"an entry sits in graph node {label}, not stored")
+        if (link, key) in node.D:
+            raise InvalidModelError(f"an entry repeats a key of graph node {label}")
+        entry = node.D[(link, key)] = self.new_entry(link, R, key)
+        return entry
 
     def chains(self) -> dict[Label, list[Diff]]:
         """Every difference set the links can spell, by the label of its last node.
@@ -282,8 +337,8 @@ class DifferenceGraph:
                 G.add_edge(label, target, kind="link")
         return G
 
-    def update(self, LS: Collection[object], xi_decay: float,
-               threshold: float) -> list[Entry]:
+    def update(self, LS: Collection[object], xi_decay: float, threshold: float, *,
+               check: bool = True) -> list[Entry]:
         """UPDATE-GRAPH (Alg. 10): drop entries linked to LS, decay xi, prune, remove nodes.
 
         Entries whose link is in ``LS`` are removed (lines 6-8), the others have xi
@@ -310,9 +365,11 @@ class DifferenceGraph:
         Raises
         ------
         InvalidSettingsError
-            If ``xi_decay`` is outside (0, 1] or ``threshold`` is negative.
+            If ``xi_decay`` is outside (0, 1] or ``threshold`` is negative (unless
+            ``check=False``).
         """
-        check_decay(xi_decay, threshold, "xi_decay")
+        if check:
+            check_decay(xi_decay, threshold, "xi_decay")
         removed = []
         for node in self.nodes.values():  # line 4
             for k, entry in list(node.D.items()):  # line 5

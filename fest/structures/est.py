@@ -16,51 +16,31 @@ O(items expiring) instead of O(size), and removes what the eager update removes.
 
 from __future__ import annotations
 
-from collections.abc import Iterator
-from typing import Any, Protocol
+from collections.abc import Iterator, Sequence
 
 import networkx as nx
 
-from fest.errors import InvalidActionError, InvalidHistoryError, InvalidSettingsError
+from fest.errors import InvalidActionError, InvalidModelError
 from fest.settings import Settings
-from fest.structures.decay import DECAYS, DecayedValue, LazyDecay, RawSlots
-from fest.structures.history import History, probable_histories
+from fest.structures.decay import DECAYS, DecayedValue, LazyDecay, RawSlots, Saved, restore
+from fest.structures.history import History, check_history, probable_histories
+from fest.structures.sequence import Node, SequenceBase, SequenceStructure, check_settings
 
-__all__ = ["DECAYS", "Cursor", "ExtendedSequenceTree", "SequenceStructure", "update_tree"]
+__all__ = ["DECAYS", "Cursor", "ESTNode", "ExtendedSequenceTree", "SequenceStructure",
+           "update_tree"]
 
 
 State = tuple[int, ...]
 
 
-class SequenceStructure(Protocol):
-    """What the learning loop needs from EST and Factored-EST (docs/internals.md)."""
+class ESTNode(Node["ESTNode"]):
+    """An EST node: continuation ``{state: <xi, R>}`` and children ``{action: Edge}``."""
 
-    def add_history(self, history: History) -> None: ...
-    def update(self) -> None: ...
-    def size(self, detail: bool = False) -> Any: ...
-    def actions_at(self, state: State) -> list[tuple[int, float]]: ...
-    def activate(self, state: State, action: int) -> Any: ...
-
-
-class _Node:
-    """An EST node: continuation ``{state: _Tuple}`` and children ``{action: _Edge}``."""
-
-    __slots__ = ("children", "continuation", "up")
+    __slots__ = ("continuation",)
 
     def __init__(self) -> None:
+        super().__init__()
         self.continuation: dict[State, _Tuple] = {}
-        self.children: dict[int, _Edge] = {}
-        self.up: _LazyEdge | None = None  # the edge into this node (lazy decay only)
-
-
-class _Edge:
-    """An edge ``<a, psi>`` (its action is the key in the parent's ``children``)."""
-
-    __slots__ = ("node", "psi")
-
-    def __init__(self, node: _Node) -> None:
-        self.psi = 1.0
-        self.node = node
 
 
 class _Tuple:
@@ -73,37 +53,25 @@ class _Tuple:
         self.R = R
 
 
-class _LazyEdge(RawSlots, _Edge):
-    """An edge whose psi decays on read; it knows its place, for pruning from the queue."""
-
-    __slots__ = ("_clock", "_stamp", "_value", "action", "parent")
-    psi = DecayedValue()
-
-    def __init__(self, node: _Node, clock: LazyDecay, parent: _Node, action: int) -> None:
-        self._clock, self.parent, self.action = clock, parent, action
-        super().__init__(node)
-        node.up = self
-
-
 class _LazyTuple(RawSlots, _Tuple):
     """A tuple whose xi decays on read; it knows its node and state, for pruning."""
 
     __slots__ = ("_clock", "_stamp", "_value", "node", "state")
     xi = DecayedValue()
 
-    def __init__(self, R: float, clock: LazyDecay, node: _Node, state: State) -> None:
+    def __init__(self, R: float, clock: LazyDecay, node: ESTNode, state: State) -> None:
         self._clock, self.node, self.state = clock, node, state
         super().__init__(R)
 
 
-def _best_child(node: _Node, state: State) -> tuple[int, float] | None:
+def _best_child(node: ESTNode, state: State) -> tuple[int, float] | None:
     """(action, R) of the child of ``node`` containing ``state`` with the largest R.
 
     Ties go to the lowest action index, so that the choice is reproducible.
     """
     best: tuple[int, float] | None = None
     for a, edge in node.children.items():
-        entry = edge.node.continuation.get(state)
+        entry = edge.child.continuation.get(state)
         if entry is not None and (best is None or entry.R > best[1]
                                   or (entry.R == best[1] and a < best[0])):
             best = (a, entry.R)
@@ -118,7 +86,7 @@ class Cursor:
 
     __slots__ = ("node",)
 
-    def __init__(self, node: _Node) -> None:
+    def __init__(self, node: ESTNode) -> None:
         self.node = node
 
     def next_action(self, observed_state: State) -> int | None:
@@ -134,11 +102,11 @@ class Cursor:
         best = _best_child(self.node, tuple(observed_state))
         if best is None:
             return None
-        self.node = self.node.children[best[0]].node
+        self.node = self.node.children[best[0]].child
         return best[0]
 
 
-class ExtendedSequenceTree:
+class ExtendedSequenceTree(SequenceBase):
     """Extended Sequence Tree (Sec. 2.3.1): ADD-HISTORY and UPDATE-NODE of Alg. 5.
 
     Parameters
@@ -182,16 +150,8 @@ class ExtendedSequenceTree:
     """
 
     def __init__(self, settings: Settings, decay: str = "eager") -> None:
-        if not isinstance(settings, Settings):
-            raise InvalidSettingsError(f"settings must be a fest.Settings, got {settings!r}")
-        if decay not in DECAYS:
-            raise InvalidSettingsError(f"decay must be one of {DECAYS}, got {decay!r}")
-        self.settings = settings
-        self.decay = decay
-        self.root = _Node()
-        if decay == "lazy":
-            self._psi = LazyDecay(settings.psi_decay, settings.psi_threshold)
-            self._xi = LazyDecay(settings.xi_decay, settings.xi_threshold)
+        super().__init__(settings, decay)
+        self.root = ESTNode()
 
     def add_history(self, history: History) -> None:
         """ADD-HISTORY (Sec. 2.3.1): insert one probable history along its action sequence.
@@ -208,9 +168,7 @@ class ExtendedSequenceTree:
         InvalidHistoryError
             If ``history`` is not a History.
         """
-        if not isinstance(history, History):
-            raise InvalidHistoryError(
-                f"expected a fest.structures.history.History, got {history!r}")
+        check_history(history)
         alpha = self.settings.alpha
         returns = history.returns(self.settings.gamma)
         node = self.root
@@ -222,7 +180,7 @@ class ExtendedSequenceTree:
                 child.continuation[s] = self._new_tuple(child, s, R_i)
             else:
                 edge.psi += 1.0
-                child = edge.node
+                child = edge.child
                 entry = child.continuation.get(s)
                 if entry is None:
                     child.continuation[s] = self._new_tuple(child, s, R_i)
@@ -231,14 +189,13 @@ class ExtendedSequenceTree:
                     entry.R += alpha * (R_i - entry.R)
             node = child
 
-    def _new_child(self, parent: _Node, action: int) -> _Node:
+    def _new_child(self, parent: ESTNode, action: int) -> ESTNode:
         """A new node under ``parent`` by a new edge ``<action, 1>``."""
-        child = _Node()
-        parent.children[action] = _LazyEdge(child, self._psi, parent, action) \
-            if self.decay == "lazy" else _Edge(child)
+        child = ESTNode()
+        self._link(parent, action, child)
         return child
 
-    def _new_tuple(self, node: _Node, state: State, R: float) -> _Tuple:
+    def _new_tuple(self, node: ESTNode, state: State, R: float) -> _Tuple:
         """A new tuple ``<state, 1, R>`` for ``node``'s continuation."""
         return _LazyTuple(R, self._xi, node, state) if self.decay == "lazy" else _Tuple(R)
 
@@ -265,7 +222,7 @@ class ExtendedSequenceTree:
                 if edge.psi < st.psi_threshold:
                     del node.children[a]
                     continue
-                child = edge.node
+                child = edge.child
                 for s in list(child.continuation):
                     entry = child.continuation[s]
                     entry.xi *= st.xi_decay
@@ -286,26 +243,58 @@ class ExtendedSequenceTree:
         """
         for edge in self._psi.advance():
             if edge.parent is not None:  # not gone with an ancestor
-                self._remove(edge)
+                self._remove(edge, self._forget)
         for entry in self._xi.advance():
             node = entry.node
             if node.continuation.get(entry.state) is entry:  # not gone with a subtree
                 del node.continuation[entry.state]
                 if not node.continuation:
-                    self._remove(node.up)  # type: ignore[arg-type]
+                    self._remove(node.up, self._forget)
 
-    def _remove(self, edge: _LazyEdge) -> None:
-        """Delete ``edge`` and its subtree; forget every value of it in the queues."""
-        del edge.parent.children[edge.action]  # type: ignore[union-attr]
-        stack = [edge]
-        while stack:
-            e = stack.pop()
-            self._psi.forget(e)
-            e.parent = None  # marks the edge as removed
-            for entry in e.node.continuation.values():
-                self._xi.forget(entry)
-            e.node.continuation = {}  # marks its tuples as removed
-            stack.extend(e.node.children.values())  # type: ignore[arg-type]
+    def _forget(self, node: ESTNode) -> None:
+        """Take the tuples of a removed node out of the queue."""
+        for entry in node.continuation.values():
+            self._xi.forget(entry)
+        node.continuation = {}  # marks its tuples as removed
+
+    def restore_child(self, parent: ESTNode, action: int, psi: Saved,
+                      continuation: Sequence[tuple[State, Saved, float]]) -> ESTNode:
+        """Rebuild one stored node below ``parent`` (loading a saved tree).
+
+        Parameters
+        ----------
+        parent : ESTNode
+            The root or a node restored before.
+        action : int
+            The action of the new edge.
+        psi : Saved
+            The edge's psi (:attr:`clock` must be restored first under lazy decay).
+        continuation : sequence of (state, Saved, float)
+            The tuples ``<s, xi, R>`` of the node, in their stored order.
+
+        Returns
+        -------
+        ESTNode
+
+        Raises
+        ------
+        InvalidModelError
+            If ``parent`` has an edge ``action`` already, the continuation is empty or
+            repeats a state, or a value does not fit the decay
+            (:func:`fest.structures.decay.restore`).
+        """
+        if action in parent.children:
+            raise InvalidModelError(f"action {action} appears twice under one node")
+        if not continuation:
+            raise InvalidModelError("a node without continuation is never stored")
+        node = self._new_child(parent, action)
+        restore(parent.children[action], "psi", psi)
+        for state, xi, R in continuation:
+            if state in node.continuation:
+                raise InvalidModelError(f"state {state} appears twice in a continuation")
+            entry = node.continuation[state] = self._new_tuple(node, state, float(R))
+            restore(entry, "xi", xi)
+        return node
 
     def actions_at(self, state: State) -> list[tuple[int, float]]:
         """Root choices usable in ``state``: (edge action, stored R of ``state`` there).
@@ -314,8 +303,8 @@ class ExtendedSequenceTree:
         descending, ties by action ascending. The first is Alg. 14's meta-action a_M.
         """
         state = tuple(state)
-        found = [(a, edge.node.continuation[state].R) for a, edge in self.root.children.items()
-                 if state in edge.node.continuation]
+        found = [(a, edge.child.continuation[state].R)
+                 for a, edge in self.root.children.items() if state in edge.child.continuation]
         return sorted(found, key=lambda pair: (-pair[1], pair[0]))
 
     def activate(self, state: State, action: int) -> Cursor:
@@ -328,21 +317,21 @@ class ExtendedSequenceTree:
         """
         state = tuple(state)
         edge = self.root.children.get(action)
-        if edge is None or state not in edge.node.continuation:
+        if edge is None or state not in edge.child.continuation:
             usable = [a for a, _ in self.actions_at(state)]
             raise InvalidActionError(
                 f"no root sequence starts with action {action!r} in state {state}; "
                 f"usable there: {usable}")
-        return Cursor(edge.node)
+        return Cursor(edge.child)
 
-    def _walk(self) -> Iterator[tuple[tuple[int, ...], float, _Node]]:
+    def _walk(self) -> Iterator[tuple[tuple[int, ...], float, ESTNode]]:
         """(action sequence, psi of its last edge, node) for every node below the root."""
-        stack: list[tuple[tuple[int, ...], _Node]] = [((), self.root)]
+        stack: list[tuple[tuple[int, ...], ESTNode]] = [((), self.root)]
         while stack:
             path, node = stack.pop()
             for a, edge in node.children.items():
-                stack.append(((*path, a), edge.node))
-                yield (*path, a), edge.psi, edge.node
+                stack.append(((*path, a), edge.child))
+                yield (*path, a), edge.psi, edge.child
 
     def paths(self) -> dict[tuple[int, ...], tuple[float, dict[State, tuple[float, float]]]]:
         """Every stored option: action sequence -> (psi, {state: (xi, R)}).
@@ -358,7 +347,9 @@ class ExtendedSequenceTree:
                 for path, psi, node in sorted(self._walk(), key=lambda item: item[0])}
 
     def size(self, detail: bool = False) -> int | dict[str, int]:
-        """Stored units (DESIGN.md): an edge 3 (action, psi, child link), a tuple k + 2.
+        """Stored units: an edge 3 (action, psi, child link), a tuple k + 2.
+
+        The unit rule is docs/internals.md#size-units.
 
         Parameters
         ----------
@@ -404,7 +395,7 @@ def update_tree(structure: SequenceStructure, episode_history: History,
     histories (Alg. 11, ``settings.gamma``) are added in the order of
     :func:`fest.structures.history.probable_histories`. ``settings.decay_every`` says when
     ``structure.update()`` runs: "episode" once after all are added (Alg. 5 line 6 as
-    written); "history" after each added one (THESIS-NOTES 1).
+    written); "history" after each added one (docs/ambiguities.md#decay-frequency).
 
     Parameters
     ----------
@@ -423,12 +414,8 @@ def update_tree(structure: SequenceStructure, episode_history: History,
     InvalidHistoryError
         If ``episode_history`` is not a History.
     """
-    if not isinstance(episode_history, History):
-        raise InvalidHistoryError(
-            f"expected a fest.structures.history.History, got {episode_history!r}")
-    if not isinstance(settings, Settings):
-        raise InvalidSettingsError(f"settings must be a fest.Settings, got {settings!r}")
-    added = probable_histories(episode_history, settings.gamma)
+    check_settings(settings)
+    added = probable_histories(episode_history, settings.gamma)  # checks the history
     for h in added:
         structure.add_history(h)
         if settings.decay_every == "history":

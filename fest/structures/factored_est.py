@@ -7,7 +7,7 @@ action and its eligibility psi. The edge ``a_i`` leads to the node that holds st
 ``s_i`` (the state in which ``a_i`` is taken): the decision tree holds ``s_1``, the
 graph at depth ``i`` holds ``diff(i)``, the change from ``s_{i-1}`` to ``s_i``.
 
-Two linking modes (DESIGN.md, THESIS-NOTES 8, docs/ambiguities.md):
+Two linking modes (docs/internals.md#modes, docs/ambiguities.md#linking-modes):
 
 - ``"thesis"``: every entry links to the leaf of the history's initial state, as the
   thesis does. A stored continuation can then stand for several concrete state paths.
@@ -21,12 +21,12 @@ It has the interface of :class:`fest.structures.est.ExtendedSequenceTree` (docs/
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
-from dataclasses import dataclass
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from typing import Any
 
 import networkx as nx
 
+from fest.checks import check_int, is_int
 from fest.errors import (
     InvalidActionError,
     InvalidModelError,
@@ -34,12 +34,27 @@ from fest.errors import (
     InvalidStateError,
 )
 from fest.settings import Settings
-from fest.structures.decay import DECAYS, DecayedValue, LazyDecay, RawSlots
+from fest.structures.decay import DECAYS, Saved, restore
 from fest.structures.diff_graph import EMPTY, DifferenceGraph, Entry
-from fest.structures.history import History, history_diff, state_diff
+from fest.structures.factored_parts import (
+    Continuation,
+    DiffNode,
+    FactoredCursor,
+    LazyEntry,
+    LazyLeaf,
+    TreeNode,
+    children_containing,
+    conflation_counts,
+    continuations,
+    entry_key,
+    next_link,
+)
+from fest.structures.history import History, check_history, history_diff
 from fest.structures.initial_tree import InitialStateTree, Leaf, StoredValue
+from fest.structures.sequence import Node, SequenceBase
 
-__all__ = ["DECAYS", "MODES", "Continuation", "FactoredCursor", "FactoredEST", "conflation_share"]
+__all__ = ["DECAYS", "MODES", "Continuation", "DiffNode", "FactoredCursor", "FactoredEST",
+           "TreeNode", "conflation_share"]
 
 #: Linking modes of difference-graph entries.
 MODES = ("thesis", "exact")
@@ -48,85 +63,7 @@ State = tuple[int, ...]
 Diff = tuple[tuple[int, int], ...]
 
 
-class _Edge:
-    """An F-EST edge ``<a, psi>`` to a child node."""
-
-    __slots__ = ("child", "psi")
-
-    def __init__(self, child: _Node) -> None:
-        self.psi = 1.0
-        self.child = child
-
-
-class _Node:
-    """An F-EST node: the root (content None), a decision tree or a difference graph."""
-
-    __slots__ = ("children", "content", "up")
-
-    def __init__(self, content: InitialStateTree | DifferenceGraph | None) -> None:
-        self.content = content
-        self.children: dict[int, _Edge] = {}
-        self.up: _LazyEdge | None = None  # the edge into this node (lazy decay only)
-
-    def is_empty(self) -> bool:
-        """True when the node stores no state (Alg. 15 line 9)."""
-        if isinstance(self.content, InitialStateTree):
-            return len(self.content) == 0
-        return self.content.n_entries == 0  # type: ignore[union-attr]
-
-
-class _LazyEdge(RawSlots, _Edge):
-    """An edge whose psi decays on read; it knows its place, for pruning from the queue."""
-
-    __slots__ = ("_clock", "_stamp", "_value", "action", "parent")
-    psi = DecayedValue()
-
-    def __init__(self, child: _Node, clock: LazyDecay, parent: _Node, action: int) -> None:
-        self._clock, self.parent, self.action = clock, parent, action
-        super().__init__(child)
-
-
-class _LazyLeaf(RawSlots, Leaf):
-    """A decision-tree leaf whose xi decays on read (``node``: the F-EST node of its tree)."""
-
-    __slots__ = ("_clock", "_stamp", "_value", "node")
-    xi = DecayedValue()
-
-    def __init__(self, state: State, R: float, clock: LazyDecay, node: _Node) -> None:
-        self._clock, self.node = clock, node
-        super().__init__(state, R)
-
-
-class _LazyEntry(RawSlots, Entry):
-    """A graph entry whose xi decays on read (``node``: its F-EST node; ``label``: its
-    graph node)."""
-
-    __slots__ = ("_clock", "_stamp", "_value", "label", "node")
-    xi = DecayedValue()
-
-    def __init__(self, link: object, R: float, diff: Diff | None, clock: LazyDecay,
-                 node: _Node) -> None:
-        self._clock, self.node, self.label = clock, node, None
-        super().__init__(link, R, diff)
-
-
-@dataclass(frozen=True)
-class Continuation:
-    """One concrete state path the structure answers for, with the stored values at its end.
-
-    ``states[i]`` is the state in which ``actions[i]`` is taken; ``R`` and ``xi`` are
-    those of the leaf (one state) or of the entry reached by the last step; ``stored``
-    is that leaf or entry.
-    """
-
-    states: tuple[State, ...]
-    actions: tuple[int, ...]
-    R: float
-    xi: float
-    stored: StoredValue
-
-
-class FactoredEST:
+class FactoredEST(SequenceBase):
     """Factored Extended Sequence Tree (Alg. 12 add, Alg. 15 update).
 
     Parameters
@@ -139,7 +76,7 @@ class FactoredEST:
     variables : sequence of Variable, optional
         The domain's variables (``name``, ``values``): states are checked against them
         and :meth:`to_networkx` shows their labels. Without them the number of variables
-        is fixed by the first history.
+        is ``n_variables``, or fixed by the first history.
     decay : {"eager", "lazy"}
         "eager" (the reference, default) multiplies every psi and xi at each update, as
         Alg. 15 reads. "lazy" stores each value with the update count of its last write,
@@ -147,12 +84,16 @@ class FactoredEST:
         costs O(items expiring or removed with them) instead of O(size); it gives the same
         structure, and the same numbers to about 1e-12 relative
         (tests/test_factored_est_lazy.py; docs/ambiguities.md).
+    n_variables : int, optional
+        The number of variables when ``variables`` are not given.
 
     Raises
     ------
     InvalidSettingsError
         If ``settings`` is not a Settings, ``mode`` is not one of :data:`MODES` or
         ``decay`` not one of :data:`DECAYS`.
+    InvalidModelError
+        If ``n_variables`` is not an integer >= 1 or not the number of ``variables``.
 
     Examples
     --------
@@ -170,22 +111,24 @@ class FactoredEST:
     """
 
     def __init__(self, settings: Settings, mode: str = "thesis",
-                 variables: Sequence[Any] | None = None, decay: str = "eager") -> None:
-        if not isinstance(settings, Settings):
-            raise InvalidSettingsError(f"settings must be a fest.Settings, got {settings!r}")
+                 variables: Sequence[Any] | None = None, decay: str = "eager",
+                 n_variables: int | None = None) -> None:
+        super().__init__(settings, decay)
         if mode not in MODES:
             raise InvalidSettingsError(f"mode must be one of {MODES}, got {mode!r}")
-        if decay not in DECAYS:
-            raise InvalidSettingsError(f"decay must be one of {DECAYS}, got {decay!r}")
-        self.settings = settings
         self.mode = mode
-        self.decay = decay
         self.variables = list(variables) if variables is not None else None
-        self.n_variables = len(self.variables) if self.variables is not None else None
-        self.root = _Node(None)
+        if n_variables is not None:
+            n_variables = check_int("n_variables", n_variables, minimum=1,
+                                    error=InvalidModelError)
+        if self.variables is not None:
+            if n_variables not in (None, len(self.variables)):
+                raise InvalidModelError(f"n_variables {n_variables} is not the number of "
+                                        f"variables {len(self.variables)}")
+            n_variables = len(self.variables)
+        self.n_variables = n_variables
+        self.root: Node[TreeNode] = Node()
         if decay == "lazy":
-            self._psi = LazyDecay(settings.psi_decay, settings.psi_threshold)
-            self._xi = LazyDecay(settings.xi_decay, settings.xi_threshold)
             # link -> the entries linked to it, removed with it (Alg. 15's LS)
             self._dependents: dict[object, dict[Entry, None]] = {}
 
@@ -197,29 +140,21 @@ class FactoredEST:
                 f"state {state!r} has {len(state)} values, expected {self.n_variables}")
         for i, value in enumerate(state):
             size = len(self.variables[i].values) if self.variables is not None else None
-            if isinstance(value, bool) or not isinstance(value, int) or value < 0 \
-                    or (size is not None and value >= size):
+            if not is_int(value) or value < 0 or (size is not None and value >= size):
                 expected = f"an index in [0, {size})" if size is not None else "an index >= 0"
                 raise InvalidStateError(
                     f"state {state!r}: value {value!r} of variable {i} is not {expected}")
         return state
-
-    def _key(self, S: Diff) -> Diff | None:
-        """The key an entry carries besides its link: None (thesis) or its set S (exact)."""
-        return None if self.mode == "thesis" else S
-
-    def _next_link(self, link: object, entry: StoredValue) -> object:
-        """The link of the next step's entries: the initial leaf (thesis) or this entry."""
-        return link if self.mode == "thesis" else entry
 
     # -- Alg. 12 ------------------------------------------------------------------------
     def add_history(self, history: History) -> None:
         """FACTORED-EST-ADD-HISTORY (Alg. 12): add one probable pi*-history.
 
         ``R[i]`` is the discounted return from ``s_i`` (``history.returns(gamma)``,
-        with the reward of the step from ``s_i``: THESIS-NOTES 11); a new entry gets
-        the history's ``R[i]`` (line 30 erratum, THESIS-NOTES 2). The final state has no
-        action and is not stored (line 23 runs to ``t - 1``).
+        with the reward of the step from ``s_i``: docs/ambiguities.md#alg12-rewards); a
+        new entry gets the history's ``R[i]`` (line 30 erratum:
+        docs/ambiguities.md#alg12-line30). The final state has no action and is not
+        stored (line 23 runs to ``t - 1``).
 
         Parameters
         ----------
@@ -228,13 +163,12 @@ class FactoredEST:
 
         Raises
         ------
+        InvalidHistoryError
+            If ``history`` is not a History.
         InvalidStateError
             If a state does not fit the structure's variables.
         """
-        if not isinstance(history, History):
-            raise InvalidStateError(
-                f"history must be a fest.structures.history.History, got {history!r}")
-        if len(history) == 0:
+        if len(check_history(history)) == 0:
             return
         for state in history.states:
             self._check_state(state)
@@ -248,8 +182,8 @@ class FactoredEST:
         if edge is not None:  # lines 8-15
             edge.psi += 1.0
         else:  # lines 16-20
-            edge = self.root.children[a1] = self._new_edge(self.root, a1, tree=True)
-        leaf = edge.child.content.insert(h.initial, R[0], alpha)  # type: ignore[union-attr]
+            edge = self._link(self.root, a1, self._new_tree())
+        leaf = edge.child.content.insert(h.initial, R[0], alpha, check=False)
         current, link = edge.child, leaf  # lines 21-22
         for i in range(1, len(history)):  # line 23 (0-based: states s_2 .. s_{t-1})
             a_i, S = history.actions[i], h.steps[i - 1][1]
@@ -257,42 +191,45 @@ class FactoredEST:
             if edge is not None:  # line 24
                 edge.psi += 1.0  # line 25
             else:  # lines 32-36
-                edge = current.children[a_i] = self._new_edge(current, a_i, tree=False)
-            graph: DifferenceGraph = edge.child.content  # type: ignore[assignment]
-            key = self._key(S)
-            entry = graph.find(S, link, key)
+                edge = self._link(current, a_i, self._new_graph())
+            graph = edge.child.content
+            key = entry_key(self.mode, S)
+            entry = graph.find(S, link, key, check=False)  # S: built by history_diff
             if entry is not None:  # lines 26-28
                 entry.visit(R[i], alpha)
             else:  # line 30 with R[i]
-                entry, created = graph.add(S, link, R[i], key)
+                entry, created = graph.add(S, link, R[i], key, check=False)
                 if not created:  # the last node already held this link: one entry per link
                     entry.visit(R[i], alpha)
                 elif self.decay == "lazy":
                     entry.label = S[-1] if S else EMPTY
                     self._dependents.setdefault(link, {})[entry] = None
-            current, link = edge.child, self._next_link(link, entry)  # line 37
+            current, link = edge.child, next_link(self.mode, link, entry)  # line 37
 
-    def _new_edge(self, parent: _Node, action: int, tree: bool) -> _Edge:
-        """A new edge (psi 1) to a new node holding an empty decision tree or graph."""
+    def _new_tree(self) -> TreeNode:
+        """A node holding an empty decision tree (its leaves decay lazily if the xi do)."""
+        n = self.n_variables
+        assert n is not None, "fixed by the first history"
         if self.decay == "eager":
-            content = InitialStateTree(self.n_variables) if tree else DifferenceGraph()
-            return _Edge(_Node(content))
-        node = _Node(None)
-        if tree:
-            node.content = InitialStateTree(
-                self.n_variables, lambda state, R: _LazyLeaf(state, R, self._xi, node))
-        else:
-            node.content = DifferenceGraph(
-                lambda link, R, key: _LazyEntry(link, R, key, self._xi, node))
-        node.up = _LazyEdge(node, self._psi, parent, action)
-        return node.up
+            return TreeNode(InitialStateTree(n))
+        node = TreeNode(InitialStateTree(n, lambda state, R: LazyLeaf(state, R, self._xi, node)))
+        return node
+
+    def _new_graph(self) -> DiffNode:
+        """A node holding an empty difference graph (its entries decay lazily if xi do)."""
+        if self.decay == "eager":
+            return DiffNode(DifferenceGraph())
+        node = DiffNode(DifferenceGraph(
+            lambda link, R, key: LazyEntry(link, R, key, self._xi, node)))
+        return node
 
     # -- Alg. 15 ------------------------------------------------------------------------
     def update(self) -> None:
         """UPDATE-NODE (Alg. 15) from the root: decay psi and xi, prune.
 
-        Following the prose (THESIS-NOTES 11): a decision tree first decays its leaves
-        and collects the deleted ones in LS, then its children are updated with LS; a
+        Following the prose (docs/ambiguities.md#alg15-order): a decision tree first
+        decays its leaves and collects the deleted ones in LS, then its children are
+        updated with LS; a
         graph runs UPDATE-GRAPH (Alg. 10) with LS before its children. In mode
         "thesis" every graph below a tree gets that tree's LS; in mode "exact" a graph's
         children get the entries it removed, so deleting a predecessor removes what only
@@ -305,7 +242,7 @@ class FactoredEST:
             self._update_lazy()
             return
         s = self.settings
-        stack: list[tuple[_Node, frozenset[object]]] = [(self.root, frozenset())]
+        stack: list[tuple[Node[Any], frozenset[object]]] = [(self.root, frozenset())]
         while stack:  # iterative: paths can be longer than Python's recursion limit
             node, LS = stack.pop()
             for action in sorted(node.children):  # lines 2-3
@@ -320,16 +257,17 @@ class FactoredEST:
                     continue
                 stack.append((edge.child, child_LS))
 
-    def _update_content(self, node: _Node, LS: frozenset[object]) -> frozenset[object]:
+    def _update_content(self, node: TreeNode | DiffNode,
+                        LS: frozenset[object]) -> frozenset[object]:
         """Decay and prune one node's own states (lines 14-23); return LS for its children.
 
         A node's emptiness depends on its own states only, so updating the content
         before the children and checking it right away is the order of the prose.
         """
-        s = self.settings
-        if isinstance(node.content, InitialStateTree):  # lines 16-23
-            return frozenset(node.content.decay(s.xi_decay, s.xi_threshold))
-        removed = node.content.update(LS, s.xi_decay, s.xi_threshold)  # type: ignore[union-attr]
+        s = self.settings  # validated: the contents need not check the decay again
+        if isinstance(node, TreeNode):  # lines 16-23
+            return frozenset(node.content.decay(s.xi_decay, s.xi_threshold, check=False))
+        removed = node.content.update(LS, s.xi_decay, s.xi_threshold, check=False)
         return LS if self.mode == "thesis" else frozenset(removed)
 
     def _update_lazy(self) -> None:
@@ -347,63 +285,147 @@ class FactoredEST:
         expired_edges = self._psi.advance()
         expired = self._xi.advance()
         for edge in expired_edges:
-            if edge.child.content is not None:  # not gone with an ancestor
-                self._remove_edge(edge)
-        changed: dict[int, _Node] = {}
+            if edge.parent is not None:  # not gone with an ancestor
+                self._remove(edge, self._forget)
+        changed: dict[int, TreeNode | DiffNode] = {}
         while expired:
             item = expired.pop()
             node = item.node
-            if node.content is None or not self._holds(node, item):
+            if node.removed or not self._holds(node, item):
                 continue  # removed already (with its subtree, or as a dependant)
-            if isinstance(item, Leaf):
-                node.content.prune(item)  # type: ignore[union-attr]
+            if isinstance(node, TreeNode):
+                node.content.prune(item)
             else:
-                node.content.remove(item.label, item)  # type: ignore[union-attr]
+                node.content.remove(item.label, item)
                 self._dependents.get(item.link, {}).pop(item, None)
             self._xi.forget(item)
             changed[id(node)] = node
             expired.extend(self._dependents.pop(item, {}))
         for node in changed.values():
-            if node.content is None:
+            if node.removed:
                 continue
-            if isinstance(node.content, DifferenceGraph):
+            if isinstance(node, DiffNode):
                 node.content.prune_nodes()
             if node.is_empty():
-                self._remove_edge(node.up)
+                self._remove(node.up, self._forget)
 
     @staticmethod
-    def _holds(node: _Node, item: StoredValue) -> bool:
-        """True while ``item`` is stored in ``node``'s content."""
-        if isinstance(item, Leaf):
-            return node.content.lookup(item.state) is item  # type: ignore[union-attr]
-        graph_node = node.content.nodes.get(item.label)  # type: ignore[union-attr]
-        return graph_node is not None and \
-            graph_node.D.get((item.link, item.diff)) is item  # type: ignore[attr-defined]
+    def _holds(node: TreeNode | DiffNode, item: Any) -> bool:
+        """True while ``item`` (a lazy leaf of a tree node, or entry of a graph node) is stored."""
+        if isinstance(node, TreeNode):
+            return node.content.lookup(item.state, check=False) is item
+        graph_node = node.content.nodes.get(item.label)
+        return graph_node is not None and graph_node.D.get((item.link, item.diff)) is item
 
-    def _remove_edge(self, edge: _LazyEdge) -> None:
-        """Delete ``edge`` and its subtree; forget every item of it in the queues."""
-        del edge.parent.children[edge.action]
-        stack = [edge]
-        while stack:
-            e = stack.pop()
-            self._psi.forget(e)
-            node = e.child
-            content = node.content
-            items = content.leaves() if isinstance(content, InitialStateTree) else \
-                (entry for _, entry in content.entries())  # type: ignore[union-attr]
-            for item in items:
-                self._xi.forget(item)
-                self._dependents.pop(item, None)
-                if isinstance(item, Entry):
-                    self._dependents.get(item.link, {}).pop(item, None)
-            node.content = None  # marks the node (and so its items) as removed
-            stack.extend(node.children.values())
+    def _forget(self, node: TreeNode | DiffNode) -> None:
+        """Take the items of a removed node out of the queue and out of ``_dependents``."""
+        if isinstance(node, TreeNode):
+            for leaf in node.content.leaves():
+                self._xi.forget(leaf)
+                self._dependents.pop(leaf, None)
+            return
+        for _, entry in node.content.entries():
+            self._xi.forget(entry)
+            self._dependents.pop(entry, None)
+            self._dependents.get(entry.link, {}).pop(entry, None)
+
+    # -- restoring a saved structure ----------------------------------------------------
+    def restore_tree(self, action: int, psi: Saved) -> TreeNode:
+        """Rebuild a root edge to an empty decision tree (loading a saved structure).
+
+        Restore :attr:`clock` first under lazy decay, then the tree's leaves
+        (:meth:`restore_leaf`) and the nodes below it (:meth:`restore_graph`).
+
+        Raises
+        ------
+        InvalidModelError
+            If the root has an edge ``action`` already, the number of variables is not
+            known, or ``psi`` does not fit the decay (:func:`fest.structures.decay.restore`).
+        """
+        if self.n_variables is None:
+            raise InvalidModelError("a decision tree needs n_variables")
+        return self._restore_edge(self.root, action, psi, self._new_tree())
+
+    def restore_graph(self, parent: TreeNode | DiffNode, action: int, psi: Saved,
+                      links: Mapping[tuple[int, ...], Iterable[tuple[int, ...]]]) -> DiffNode:
+        """Rebuild an edge from ``parent`` to a difference graph with its nodes and links.
+
+        ``links`` maps every graph node's label to the labels its links lead to
+        (:meth:`DifferenceGraph.restore_nodes`); the entries follow by
+        :meth:`restore_entry`.
+
+        Raises
+        ------
+        InvalidModelError
+            If ``parent`` has an edge ``action`` already, a link leads to a label not
+            given, or ``psi`` does not fit the decay.
+        """
+        node = self._new_graph()
+        node.content.restore_nodes(links)
+        return self._restore_edge(parent, action, psi, node)
+
+    def _restore_edge(self, parent: Node[Any], action: int, psi: Saved, child: Any) -> Any:
+        if action in parent.children:
+            raise InvalidModelError(f"action {action} appears twice under one node")
+        restore(self._link(parent, action, child), "psi", psi)
+        return child
+
+    def restore_leaf(self, node: TreeNode, state: Sequence[int], R: float,
+                     xi: Saved) -> Leaf:
+        """Rebuild the leaf ``(state, R, xi)`` of a decision tree restored before.
+
+        Raises
+        ------
+        InvalidStateError
+            If ``state`` does not fit the structure's variables.
+        InvalidModelError
+            If the tree holds ``state`` already, or ``xi`` does not fit the decay.
+        """
+        state = self._check_state(state)
+        if node.content.lookup(state, check=False) is not None:
+            raise InvalidModelError(f"leaf {state} appears twice")
+        leaf = node.content.insert(state, float(R), self.settings.alpha, check=False)
+        restore(leaf, "xi", xi)
+        return leaf
+
+    def restore_entry(self, node: DiffNode, label: tuple[int, ...], link: StoredValue,
+                      diff: Diff | None, R: float, xi: Saved) -> Entry:
+        """Rebuild an entry of the graph node ``label`` of a graph restored before.
+
+        Parameters
+        ----------
+        node : DiffNode
+        label : tuple of int
+            The graph node holding the entry (the last label of its difference set).
+        link : Leaf or Entry
+            A leaf (mode "thesis") or the entry of the parent graph (mode "exact"),
+            restored before.
+        diff : tuple of (int, int) or None
+            The entry's whole difference set in mode "exact", None in mode "thesis".
+        R : float
+        xi : Saved
+
+        Raises
+        ------
+        InvalidModelError
+            If ``diff`` does not fit the mode, the node ``label`` is not in the graph or
+            holds the key already, or ``xi`` does not fit the decay.
+        """
+        if (diff is None) != (self.mode == "thesis"):
+            raise InvalidModelError(f"an entry with diff {diff!r} is wrong for mode "
+                                    f"{self.mode!r}")
+        entry = node.content.restore_entry(label, link, float(R), diff)
+        restore(entry, "xi", xi)
+        if isinstance(entry, LazyEntry):  # the bookkeeping add_history does for a new entry
+            entry.label = label
+            self._dependents.setdefault(link, {})[entry] = None
+        return entry
 
     # -- reading ------------------------------------------------------------------------
-    def _nodes(self) -> Iterator[tuple[_Node, int]]:
+    def _nodes(self) -> Iterator[tuple[TreeNode | DiffNode, int]]:
         """Every non-root node with its depth, depth first in action order."""
-        stack = [(edge.child, 1) for _, edge in sorted(self.root.children.items(),
-                                                      reverse=True)]
+        stack: list[tuple[TreeNode | DiffNode, int]] = [
+            (edge.child, 1) for _, edge in sorted(self.root.children.items(), reverse=True)]
         while stack:
             node, depth = stack.pop()
             yield node, depth
@@ -411,7 +433,7 @@ class FactoredEST:
                          for _, edge in sorted(node.children.items(), reverse=True))
 
     def size(self, detail: bool = False) -> int | dict[str, int]:
-        """Stored items by the unit rule of DESIGN.md.
+        """Stored items by the unit rule (docs/internals.md#size-units).
 
         An F-EST edge 3 (action, psi, child link); a decision-tree edge 2 (value,
         link); a leaf 2 (xi, R); a graph node 2 (variable, value; also the EMPTY
@@ -432,17 +454,17 @@ class FactoredEST:
                                "entries", "entry_diffs"), 0)
         for node, _ in self._nodes():
             parts["edges"] += 3
-            content = node.content
-            if isinstance(content, InitialStateTree):
-                parts["tree_edges"] += 2 * content.n_edges
-                parts["leaves"] += 2 * len(content)
+            if isinstance(node, TreeNode):
+                parts["tree_edges"] += 2 * node.content.n_edges
+                parts["leaves"] += 2 * len(node.content)
                 continue
-            parts["graph_nodes"] += 2 * len(content)  # type: ignore[arg-type]
-            parts["graph_links"] += content.n_links  # type: ignore[union-attr]
-            parts["entries"] += 3 * content.n_entries  # type: ignore[union-attr]
+            graph = node.content
+            parts["graph_nodes"] += 2 * len(graph)
+            parts["graph_links"] += graph.n_links
+            parts["entries"] += 3 * graph.n_entries
             if self.mode == "exact":
-                parts["entry_diffs"] += sum(max(len(e.diff) - 1, 0)
-                                            for _, e in content.entries())  # type: ignore
+                parts["entry_diffs"] += sum(max(len(e.diff or ()) - 1, 0)
+                                            for _, e in graph.entries())
         return parts if detail else sum(parts.values())
 
     def actions_at(self, state: Sequence[int]) -> list[tuple[int, float]]:
@@ -461,7 +483,7 @@ class FactoredEST:
         state = self._check_state(state)
         found = []
         for action, edge in self.root.children.items():
-            leaf = edge.child.content.lookup(state)  # type: ignore[union-attr]
+            leaf = edge.child.content.lookup(state, check=False)
             if leaf is not None:
                 found.append((action, leaf.R))
         return sorted(found, key=lambda p: (-p[1], p[0]))
@@ -478,25 +500,13 @@ class FactoredEST:
         """
         state = self._check_state(state)
         edge = self.root.children.get(action)
-        leaf = edge.child.content.lookup(state) if edge is not None else None  # type: ignore
-        if leaf is None:
+        leaf = edge.child.content.lookup(state, check=False) if edge is not None else None
+        if edge is None or leaf is None:
             usable = [a for a, _ in self.actions_at(state)]
             raise InvalidActionError(
                 f"no root edge for action {action!r} whose decision tree contains state "
                 f"{state}; usable there: {usable}")
-        return FactoredCursor(self, edge.child, state, leaf)  # type: ignore[union-attr]
-
-    def _children_containing(self, node: _Node, state: State, observed: State,
-                             link: object) -> list[tuple[int, _Node, StoredValue]]:
-        """(action, child, entry) for every child graph containing the step to ``observed``."""
-        S = state_diff(state, observed)
-        key = self._key(S)
-        found = []
-        for action, edge in sorted(node.children.items()):
-            entry = edge.child.content.find(S, link, key)  # type: ignore[union-attr]
-            if entry is not None:
-                found.append((action, edge.child, entry))
-        return found
+        return FactoredCursor(self.mode, edge.child, state, leaf)
 
     def lookup(self, states: Sequence[Sequence[int]],
                actions: Sequence[int]) -> tuple[float, float] | None:
@@ -517,17 +527,19 @@ class FactoredEST:
                 f"and {len(actions)} actions")
         path = [self._check_state(s) for s in states]
         edge = self.root.children.get(actions[0])
-        leaf = edge.child.content.lookup(path[0]) if edge is not None else None  # type: ignore
-        if leaf is None:
+        leaf = edge.child.content.lookup(path[0], check=False) if edge is not None else None
+        if edge is None or leaf is None:
             return None
-        node, link, stored = edge.child, leaf, leaf  # type: ignore[union-attr]
+        node: TreeNode | DiffNode = edge.child
+        link: object = leaf
+        stored: StoredValue = leaf
         for i in range(1, len(path)):
             step = {a: (child, entry) for a, child, entry in
-                    self._children_containing(node, path[i - 1], path[i], link)}
+                    children_containing(node, path[i - 1], path[i], link, self.mode)}
             if actions[i] not in step:
                 return None
             node, stored = step[actions[i]]
-            link = self._next_link(link, stored)
+            link = next_link(self.mode, link, stored)
         return stored.R, stored.xi
 
     def continuations(self) -> Iterator[Continuation]:
@@ -538,22 +550,7 @@ class FactoredEST:
         entry's key. In mode "thesis" the number of paths can grow as a product over the
         depth; :func:`conflation_share` counts them without listing them.
         """
-        indexes: dict[int, dict[object, list[tuple[StoredValue, list[Diff]]]]] = {}
-        stack: list[tuple[_Node, tuple[State, ...], tuple[int, ...], object, StoredValue]] = [
-            (edge.child, (leaf.state,), (a1,), leaf, leaf)
-            for a1, edge in sorted(self.root.children.items(), reverse=True)
-            for leaf in reversed(list(edge.child.content.leaves()))]  # type: ignore[union-attr]
-        while stack:
-            node, states, actions, link, stored = stack.pop()
-            yield Continuation(states, actions, stored.R, stored.xi, stored)
-            for action, edge in sorted(node.children.items(), reverse=True):
-                graph: DifferenceGraph = edge.child.content  # type: ignore[assignment]
-                if id(graph) not in indexes:
-                    indexes[id(graph)] = _graph_index(graph)
-                index = indexes[id(graph)]
-                for state, entry in reversed(list(_successors(index, states[-1], link))):
-                    stack.append((edge.child, (*states, state), (*actions, action),
-                                  self._next_link(link, entry), entry))
+        return continuations(self.root, self.mode)
 
     def to_networkx(self) -> nx.DiGraph:
         """The whole structure as one networkx DiGraph (for drawing and inspection).
@@ -575,105 +572,29 @@ class FactoredEST:
         ids[id(self.root)] = "root"
         names: dict[object, str] = {}
         for node, _ in nodes:  # name every leaf first: entries link to them
-            if isinstance(node.content, InitialStateTree):
+            if isinstance(node, TreeNode):
                 for leaf in node.content.leaves():
                     names[leaf] = f"node{len(names) + 1}"
         n_leaves = len(names)
         for node, _ in nodes:
-            if isinstance(node.content, DifferenceGraph):
+            if isinstance(node, DiffNode):
                 for _, entry in node.content.entries():
                     names[entry] = f"e{len(names) - n_leaves + 1}"
-        for parent, _ in [(self.root, 0), *nodes]:
+        parents: list[Node[Any]] = [self.root, *(node for node, _ in nodes)]
+        for parent in parents:
             for action, edge in sorted(parent.children.items()):
                 G.add_edge(ids[id(parent)], ids[id(edge.child)], kind="action", action=action,
                            psi=edge.psi)
         for node, depth in nodes:
             fid = ids[id(node)]
-            content = node.content
-            kind = "tree" if isinstance(content, InitialStateTree) else "graph"
+            kind = "tree" if isinstance(node, TreeNode) else "graph"
             G.add_node(fid, kind=kind, depth=depth)
-            part = content.to_networkx(self.variables, names)  # type: ignore[union-attr]
+            part = node.content.to_networkx(self.variables, names)
             G.update(nx.relabel_nodes(part, lambda n, fid=fid: (fid, n)))
             # a tree is reached through its root, a graph contains all its nodes
             G.add_edges_from(((fid, (fid, n)) for n in (part if kind == "graph" else [()])),
                              kind="contains")
         return G
-
-
-def _graph_index(graph: DifferenceGraph) -> dict[object, list[tuple[StoredValue, list[Diff]]]]:
-    """Entries of ``graph`` by link, each with the difference sets that reach it."""
-    chains = graph.chains()
-    index: dict[object, list[tuple[StoredValue, list[Diff]]]] = {}
-    for node, entry in graph.entries():
-        sets = chains[node.label] if entry.diff is None else [entry.diff]
-        index.setdefault(entry.link, []).append((entry, sets))
-    return index
-
-
-def _successors(index: dict[object, list[tuple[StoredValue, list[Diff]]]], state: State,
-                link: object) -> Iterator[tuple[State, StoredValue]]:
-    """(next state, entry) for every step from ``state`` that the indexed graph contains.
-
-    A difference set is a step from ``state`` only if it changes every variable it
-    names (that is how :func:`~fest.structures.history.history_diff` builds it).
-    """
-    for entry, sets in index.get(link, ()):
-        for S in sets:
-            if all(state[var] != val for var, val in S):
-                nxt = list(state)
-                for var, val in S:
-                    nxt[var] = val
-                yield tuple(nxt), entry
-
-
-class FactoredCursor:
-    """Follows stored sequences while Factored-EST is active (Alg. 13 lines 2-13).
-
-    Made by :meth:`FactoredEST.activate`; :meth:`next_action` is called after every
-    step with the observed state.
-    """
-
-    def __init__(self, structure: FactoredEST, node: _Node, state: State, leaf: Leaf) -> None:
-        self.structure = structure
-        self.node: _Node | None = node
-        self.state = state
-        self.link: object = leaf
-
-    @property
-    def active(self) -> bool:
-        """False once :meth:`next_action` has returned None."""
-        return self.node is not None
-
-    def next_action(self, observed_state: Sequence[int]) -> int | None:
-        """The action of the child graph that contains the observed step, largest R first.
-
-        The difference set between the previous and the observed state is looked up in
-        the children of the current node (linked to the initial state's leaf in mode
-        "thesis", to the previous entry with the whole set in mode "exact"); ties go
-        to the smallest action.
-
-        Returns
-        -------
-        int or None
-            The next action, or None when no child contains the step (the cursor is
-            then inactive and keeps returning None).
-
-        Raises
-        ------
-        InvalidStateError
-            If ``observed_state`` does not fit the structure's variables.
-        """
-        observed = self.structure._check_state(observed_state)
-        if self.node is None:
-            return None
-        found = self.structure._children_containing(self.node, self.state, observed, self.link)
-        if not found:
-            self.node = None
-            return None
-        action, self.node, entry = max(found, key=lambda f: (f[2].R, -f[0]))
-        self.state = observed
-        self.link = self.structure._next_link(self.link, entry)
-        return action
 
 
 def conflation_share(structure: FactoredEST) -> float:
@@ -708,23 +629,5 @@ def conflation_share(structure: FactoredEST) -> float:
     """
     if not isinstance(structure, FactoredEST):
         raise InvalidModelError(f"conflation_share needs a FactoredEST, got {structure!r}")
-    total = conflated = 0
-    for edge in structure.root.children.values():
-        start = {(leaf.state, leaf): 1 for leaf in edge.child.content.leaves()}  # type: ignore
-        stack = [(edge.child, start)]
-        while stack:
-            node, counts = stack.pop()
-            for child in node.children.values():
-                graph: DifferenceGraph = child.child.content  # type: ignore[assignment]
-                index = _graph_index(graph)
-                per_entry: dict[StoredValue, int] = {}
-                nxt: dict[tuple[State, object], int] = {}
-                for (state, link), c in counts.items():
-                    for new, entry in _successors(index, state, link):
-                        per_entry[entry] = min(per_entry.get(entry, 0) + c, 2)
-                        k = (new, structure._next_link(link, entry))
-                        nxt[k] = min(nxt.get(k, 0) + c, 2)
-                total += graph.n_entries
-                conflated += sum(c >= 2 for c in per_entry.values())
-                stack.append((child.child, nxt))
+    conflated, total = conflation_counts(structure.root, structure.mode)
     return conflated / total if total else 0.0

@@ -10,13 +10,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
-from fest.errors import InvalidHistoryError, InvalidSettingsError
+from fest.checks import check_real, is_int
+from fest.errors import InvalidHistoryError
 
 __all__ = [
     "FactoredHistory",
     "History",
     "apply_diff",
+    "check_history",
     "history_diff",
     "probable_histories",
     "state_diff",
@@ -26,29 +29,26 @@ State = tuple[int, ...]
 Diff = tuple[tuple[int, int], ...]
 
 
-def _as_index(value: object, what: str) -> int:
+def _as_index(value: Any, what: str) -> int:
     """``value`` as a non-negative int (numpy integers accepted), else InvalidHistoryError."""
-    if isinstance(value, bool) or not hasattr(value, "__index__"):
+    if not is_int(value) or value < 0:
         raise InvalidHistoryError(f"{what} must be a non-negative integer, got {value!r}")
-    index = int(value.__index__())  # type: ignore[attr-defined]
-    if index < 0:
-        raise InvalidHistoryError(f"{what} must be a non-negative integer, got {value!r}")
-    return index
+    return int(value)
 
 
-def _as_reward(value: object, what: str) -> float:
+def _as_reward(value: Any, what: str) -> float:
     if isinstance(value, (bool, str, bytes)) or not hasattr(value, "__float__"):
         raise InvalidHistoryError(f"{what} must be a finite number, got {value!r}")
-    reward = float(value)  # type: ignore[arg-type]
+    reward = float(value)
     if not math.isfinite(reward):
         raise InvalidHistoryError(f"{what} must be a finite number, got {value!r}")
     return reward
 
 
-def _as_state(value: object, what: str, width: int | None) -> State:
+def _as_state(value: Any, what: str, width: int | None) -> State:
     if isinstance(value, (str, bytes)) or not hasattr(value, "__iter__"):
         raise InvalidHistoryError(f"{what} must be a tuple of value indices, got {value!r}")
-    state = tuple(_as_index(v, f"{what} value") for v in value)  # type: ignore[attr-defined]
+    state = tuple(_as_index(v, f"{what} value") for v in value)
     if not state:
         raise InvalidHistoryError(f"{what} must have at least one variable, got {value!r}")
     if width is not None and len(state) != width:
@@ -136,23 +136,34 @@ class History:
         """Discounted return from each position: ``G[i] = rewards[i] + gamma * G[i + 1]``.
 
         The list has ``len(self) + 1`` entries, the last (at the final state) 0. This is
-        the R[i] of Alg. 12 lines 3-5, with r_{i+1} for the step from s_i (THESIS-NOTES 11).
+        the R[i] of Alg. 12 lines 3-5, with r_{i+1} for the step from s_i
+        (docs/ambiguities.md#alg12-rewards).
 
         Examples
         --------
         >>> History([(0,), (1,), (2,)], [0, 0], [1.0, 1.0]).returns(0.9)
         [1.9, 1.0, 0.0]
         """
-        _check_gamma(gamma)
+        check_real("gamma", gamma, low=0.0, high=1.0)
         G = [0.0] * (len(self) + 1)
         for i in range(len(self) - 1, -1, -1):
             G[i] = self.rewards[i] + gamma * G[i + 1]
         return G
 
 
-def _check_gamma(gamma: float) -> None:
-    if isinstance(gamma, bool) or not isinstance(gamma, (int, float)) or not 0 <= gamma <= 1:
-        raise InvalidSettingsError(f"gamma must be a number in [0, 1], got {gamma!r}")
+def check_history(value: object) -> History:
+    """``value`` if it is a :class:`History`, else InvalidHistoryError (the structures' entry).
+
+    Examples
+    --------
+    >>> check_history([(0,)])
+    Traceback (most recent call last):
+    ...
+    fest.errors.InvalidHistoryError: expected a fest.structures.history.History, got [(0,)]
+    """
+    if not isinstance(value, History):
+        raise InvalidHistoryError(f"expected a fest.structures.history.History, got {value!r}")
+    return value
 
 
 @dataclass(frozen=True)
@@ -229,9 +240,7 @@ def history_diff(history: History) -> FactoredHistory:
     >>> history_diff(h).steps
     [(2, ((2, 3),), 0.0), (4, ((0, 2), (1, 4)), 0.0)]
     """
-    if not isinstance(history, History):
-        raise InvalidHistoryError(f"expected a fest.structures.history.History, got {history!r}")
-    S = history.states
+    S = check_history(history).states
     steps = [(a, state_diff(S[i], S[i + 1]), r)
              for i, (a, r) in enumerate(zip(history.actions, history.rewards, strict=True))]
     return FactoredHistory(S[0], steps)
@@ -296,8 +305,9 @@ def probable_histories(history: History, gamma: float) -> list[History]:
         One history per distinct state that has an action in ``history`` (the final state
         does not, unless it also occurs earlier), ordered by the state's **first occurrence
         in the history** (so the history of ``s_1`` comes first). The thesis returns a map
-        and leaves the insertion order open (THESIS-NOTES 12); with per-history decay the
-        order changes the stored numbers. Empty for a history without steps.
+        and leaves the insertion order open (docs/ambiguities.md#alg11-order); with
+        per-history decay the order changes the stored numbers. Empty for a history
+        without steps.
 
     Raises
     ------
@@ -309,7 +319,7 @@ def probable_histories(history: History, gamma: float) -> list[History]:
     The result is loop-free (no state repeats in a returned history) only when no loop
     pays: with positive rewards inside a loop, or a negative continuation value that a
     discounted detour postpones, line 5 prefers the path through the loop
-    (THESIS-NOTES 12, docs/ambiguities.md). Alg. 11 is followed literally there.
+    (docs/ambiguities.md#alg11-loops). Alg. 11 is followed literally there.
 
     Examples
     --------
@@ -317,9 +327,8 @@ def probable_histories(history: History, gamma: float) -> list[History]:
     >>> [(p.states, p.actions) for p in probable_histories(h, 0.9)]
     [([(0,), (2,)], [2]), ([(1,), (0,), (2,)], [1, 2])]
     """
-    if not isinstance(history, History):  # its parts are reused unchecked below
-        raise InvalidHistoryError(f"expected a fest.structures.history.History, got {history!r}")
-    _check_gamma(gamma)
+    check_history(history)  # its parts are reused unchecked below
+    check_real("gamma", gamma, low=0.0, high=1.0)
     n = len(history)
     if n == 0:
         return []
@@ -337,9 +346,9 @@ def probable_histories(history: History, gamma: float) -> list[History]:
     result = []
     for s in first_seen:
         states, actions, rewards = [], [], []
-        node: object = best[s]
+        node: Any = best[s]
         while node is not None:
-            i, node = node  # type: ignore[misc]
+            i, node = node
             states.append(S[i])
             actions.append(A[i])
             rewards.append(r[i])

@@ -16,6 +16,7 @@ from typing import Any
 
 import networkx as nx
 
+from fest.checks import check_int, is_int
 from fest.errors import InvalidStateError
 from fest.structures.decay import check_decay
 
@@ -94,6 +95,12 @@ class InitialStateTree:
         Makes a new leaf as ``new_leaf(state, R)``; default :class:`Leaf` (Factored-EST's
         lazy decay passes a leaf type whose xi decays on read).
 
+    Notes
+    -----
+    :meth:`lookup`, :meth:`insert` and :meth:`decay` check their arguments unless called
+    with ``check=False``, as Factored-EST does at every step with states and settings it
+    has validated already.
+
     Raises
     ------
     InvalidStateError
@@ -116,13 +123,11 @@ class InitialStateTree:
 
     def __init__(self, n_variables: int,
                  new_leaf: Callable[[State, float], Leaf] = Leaf) -> None:
-        if isinstance(n_variables, bool) or not isinstance(n_variables, int) or n_variables < 1:
-            raise InvalidStateError(
-                f"n_variables must be an integer >= 1, got {n_variables!r}")
-        self.n_variables = n_variables
+        self.n_variables = check_int("n_variables", n_variables, minimum=1,
+                                     error=InvalidStateError)
         self.new_leaf = new_leaf
         # Internal node: dict value -> child; the child at depth k is a Leaf.
-        self._root: dict[int, object] = {}
+        self._root: dict[int, Any] = {}
         self._n_leaves = 0
         self._n_edges = 0
 
@@ -141,27 +146,28 @@ class InitialStateTree:
             raise InvalidStateError(
                 f"state {state!r} has {len(state)} values, expected {self.n_variables}")
         for value in state:
-            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            if not is_int(value) or value < 0:
                 raise InvalidStateError(
                     f"state {state!r} holds {value!r}, expected value indices (ints >= 0)")
         return state
 
-    def lookup(self, state: Sequence[int]) -> Leaf | None:
+    def lookup(self, state: Sequence[int], *, check: bool = True) -> Leaf | None:
         """The leaf of ``state``, or None when the tree does not contain it.
 
         Raises
         ------
         InvalidStateError
-            If ``state`` is not ``n_variables`` value indices.
+            If ``state`` is not ``n_variables`` value indices (unless ``check=False``).
         """
-        node: object = self._root
-        for value in self._check(state):
-            node = node.get(value)  # type: ignore[attr-defined]
+        node: Any = self._root
+        for value in self._check(state) if check else state:
+            node = node.get(value)
             if node is None:
                 return None
-        return node  # type: ignore[return-value]
+        return node
 
-    def insert(self, state: Sequence[int], R: float, alpha: float) -> Leaf:
+    def insert(self, state: Sequence[int], R: float, alpha: float, *,
+               check: bool = True) -> Leaf:
         """Add an initial state, or visit it when present (Sec. 3.1; Alg. 12 lines 10-14).
 
         The tree is walked variable by variable; a missing edge creates a new node.
@@ -176,9 +182,9 @@ class InitialStateTree:
         Raises
         ------
         InvalidStateError
-            If ``state`` is not ``n_variables`` value indices.
+            If ``state`` is not ``n_variables`` value indices (unless ``check=False``).
         """
-        state = self._check(state)
+        state = self._check(state) if check else tuple(state)
         node = self._root
         for value in state[:-1]:
             child = node.get(value)
@@ -222,14 +228,14 @@ class InitialStateTree:
 
     def leaves(self) -> Iterator[Leaf]:
         """The leaves, in order of their states (lexicographic value indices)."""
-        stack: list[tuple[int, object]] = [(0, self._root)]
+        stack: list[Any] = [self._root]
         while stack:
-            depth, node = stack.pop()
+            node = stack.pop()
             if isinstance(node, Leaf):
                 yield node
                 continue
-            for value in sorted(node, reverse=True):  # type: ignore[call-overload]
-                stack.append((depth + 1, node[value]))  # type: ignore[index]
+            for value in sorted(node, reverse=True):
+                stack.append(node[value])
 
     def to_networkx(self, variables: Sequence[Any] | None = None,
                     names: Mapping[StoredValue, str] | None = None) -> nx.DiGraph:
@@ -271,7 +277,7 @@ class InitialStateTree:
                            value=value_label(variables, d, leaf.state[d])[1])
         return G
 
-    def decay(self, xi_decay: float, threshold: float) -> list[Leaf]:
+    def decay(self, xi_decay: float, threshold: float, *, check: bool = True) -> list[Leaf]:
         """Decay every xi and delete the leaves that fall below ``threshold`` (Alg. 15 17-22).
 
         This is the one place where a tree's xi values decay.
@@ -292,9 +298,11 @@ class InitialStateTree:
         Raises
         ------
         InvalidSettingsError
-            If ``xi_decay`` is outside (0, 1] or ``threshold`` is negative.
+            If ``xi_decay`` is outside (0, 1] or ``threshold`` is negative (unless
+            ``check=False``).
         """
-        check_decay(xi_decay, threshold, "xi_decay")
+        if check:
+            check_decay(xi_decay, threshold, "xi_decay")
         LS = []
         for leaf in list(self.leaves()):
             leaf.xi *= xi_decay

@@ -3,16 +3,18 @@
 Every figure of the chapter is one entry of :data:`FIGURES`: a metric of the results table
 of :func:`fest.experiments.runs.run` (with the columns ``reading``, ``domain``, ``method`` and
 ``max_steps`` added by :mod:`fest.commands.reproduce`), a domain and the methods it compares. A
-figure
-draws one panel per reading of Table 4.1 (:data:`fest.settings.READINGS`): the mean over runs
-per episode and a 95% percentile bootstrap band of that mean (:func:`bootstrap_band`).
+figure draws one panel per reading of Table 4.1 (:data:`fest.settings.READINGS`): the mean over
+runs per episode and a 95% percentile bootstrap band of that mean
+(:func:`fest.experiments.stats.bootstrap_band`).
 
 Choices the thesis leaves open (``docs/ambiguities.md``):
 
 - "Resulting plots are smoothed for visual clarity" (Sec. 4.1) without saying how: smoothing
   is an option, a trailing moving average of each run's curve before the bootstrap
-  (:func:`moving_average`), off by default; the window is written on the figure.
-- The thesis omits the first episode (Sec. 4.2.1, 4.3; THESIS-NOTES 9). We plot from
+  (:func:`fest.experiments.stats.moving_average`), off by default; the window is written on
+  the figure.
+- The thesis omits the first episode (Sec. 4.2.1, 4.3; docs/ambiguities.md#first-episode). We plot
+from
   episode 1 and shade it ("tree empty"); ``omit_first=True`` drops it as the thesis does.
 - Steps to the goal are drawn on a log scale: early Q-learning episodes are two orders of
   magnitude longer than late ones (the reason the thesis gives for omitting them).
@@ -29,16 +31,15 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from fest.errors import InvalidSettingsError, UnknownNameError
+from fest.experiments.stats import bootstrap_band, episode_matrix, moving_average
+from fest.learning.agents import METHOD_LABELS
 
-__all__ = ["BAND_LABEL", "FIGURES", "METHOD_LABELS", "FigureSpec", "bootstrap_band",
-           "bootstrap_means", "draw_figure", "episode_matrix", "figures_with_results",
-           "moving_average", "write_figures"]
+__all__ = ["BAND_LABEL", "FIGURES", "METHOD_LABELS", "FigureSpec", "draw_figure",
+           "figures_with_results", "write_figures"]
 
 #: How the band is described on every figure.
 BAND_LABEL = "95% percentile bootstrap CI of the mean"
-#: Names of the methods as the thesis writes them, and their colours.
-METHOD_LABELS = {"q": "Q-learning", "est": "EST", "fest": "factored-EST",
-                 "fest-exact": "factored-EST (exact)", "hexq": "HEXQ"}
+#: Colours of the methods.
 _COLOURS = {"q": "tab:blue", "est": "tab:orange", "fest": "tab:green",
             "fest-exact": "tab:olive", "hexq": "tab:purple"}
 #: Columns that identify one curve of the results table.
@@ -92,7 +93,7 @@ _GROUPS = (
     (3, "steps", _ALL, "Comparison of number of steps to reach a goal in {} domain",
      "steps to reach the goal (log scale)", 1.0, True),
     (6, "tree_size", _TREES, "Comparison of factored-EST and EST sizes in {} domain",
-     "structure size (units, DESIGN.md)", 1.0, False),
+     "structure size (units)", 1.0, False),
     (9, "update_seconds", _TREES,
      "Comparison of factored-EST and EST structure update CPU times in {} domain",
      "tree update time per episode (ms, wall clock)", 1000.0, False),
@@ -116,146 +117,6 @@ FIGURES["4.21"] = FigureSpec(
     "4.21", "steps", "taxi-loc", ("q", "est", "fest", "hexq"),
     "Comparison of learning speeds of different temporal abstraction techniques in taxi domain",
     "steps to reach the goal (log scale)", 1.0, True)
-
-
-def bootstrap_band(values: np.ndarray, rng: np.random.Generator, level: float = 0.95,
-                   n_boot: int = 2000) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Mean over runs and a percentile bootstrap confidence band of it, per column.
-
-    Runs (rows) are resampled with replacement ``n_boot`` times; the band is the
-    ``(1 - level) / 2`` and ``(1 + level) / 2`` percentiles (numpy's linear interpolation)
-    of the resampled means. Columns share the resampled rows, so a band is the band of a
-    whole curve's runs.
-
-    Parameters
-    ----------
-    values : ndarray, shape (runs, episodes)
-    rng : numpy.random.Generator
-        The resampling randomness (seeded by the caller: same seed, same band).
-    level : float
-        Coverage in (0, 1).
-    n_boot : int
-        Number of resamples, >= 1.
-
-    Returns
-    -------
-    mean, low, high : ndarray, shape (episodes,)
-
-    Raises
-    ------
-    InvalidSettingsError
-        If ``values`` is not a non-empty finite 2-d array, or ``level`` / ``n_boot`` is out
-        of range.
-
-    Examples
-    --------
-    >>> mean, low, high = bootstrap_band(np.array([[1.0, 2.0], [3.0, 2.0]]),
-    ...                                  np.random.default_rng(0))
-    >>> mean.tolist(), bool(low[0] >= 1 and high[0] <= 3), [float(low[1]), float(high[1])]
-    ([2.0, 2.0], True, [2.0, 2.0])
-    """
-    values = np.asarray(values, dtype=float)
-    if values.ndim != 2 or values.size == 0 or not np.isfinite(values).all():
-        raise InvalidSettingsError(
-            f"values must be a non-empty finite array of shape (runs, episodes), got shape "
-            f"{values.shape}")
-    if not 0 < level < 1:
-        raise InvalidSettingsError(f"level must be in (0, 1), got {level!r}")
-    if isinstance(n_boot, bool) or not isinstance(n_boot, (int, np.integer)) or n_boot < 1:
-        raise InvalidSettingsError(f"n_boot must be an integer >= 1, got {n_boot!r}")
-    means = bootstrap_means(values, rng, n_boot)
-    tail = 100 * (1 - level) / 2
-    low, high = np.percentile(means, [tail, 100 - tail], axis=0)
-    return values.mean(axis=0), low, high
-
-
-def bootstrap_means(values: np.ndarray, rng: np.random.Generator, n_boot: int) -> np.ndarray:
-    """Column means of ``n_boot`` resamples of the rows of ``values`` (with replacement).
-
-    Resample ``b`` draws ``rng.integers(0, runs, size=(n_boot, runs))[b]``; every column of
-    one resample uses the same rows.
-
-    Parameters
-    ----------
-    values : ndarray, shape (runs, columns)
-    rng : numpy.random.Generator
-    n_boot : int
-
-    Returns
-    -------
-    ndarray, shape (n_boot, columns)
-
-    Examples
-    --------
-    >>> means = bootstrap_means(np.array([[1.0, 5.0], [3.0, 5.0]]), np.random.default_rng(0), 4)
-    >>> means.shape, set(means[:, 0]) <= {1.0, 2.0, 3.0}, means[:, 1].tolist()
-    ((4, 2), True, [5.0, 5.0, 5.0, 5.0])
-    """
-    n = values.shape[0]
-    picks = rng.integers(0, n, size=(n_boot, n))
-    # counts[b, i]: how often resample b drew run i; the resampled means are counts @ values / n
-    counts = np.zeros((n_boot, n))
-    np.add.at(counts, (np.arange(n_boot)[:, None], picks), 1.0)
-    return counts @ values / n
-
-
-def moving_average(values: np.ndarray, window: int) -> np.ndarray:
-    """Trailing moving average of each row: column e is the mean of columns e-window+1..e.
-
-    The first ``window - 1`` columns average the columns available so far.
-
-    Raises
-    ------
-    InvalidSettingsError
-        If ``window`` is not an integer >= 1.
-
-    Examples
-    --------
-    >>> moving_average(np.array([[1.0, 3.0, 5.0, 7.0]]), 2).tolist()
-    [[1.0, 2.0, 4.0, 6.0]]
-    """
-    if isinstance(window, bool) or not isinstance(window, (int, np.integer)) or window < 1:
-        raise InvalidSettingsError(f"window must be an integer >= 1, got {window!r}")
-    values = np.asarray(values, dtype=float)
-    total = np.cumsum(values, axis=1)
-    total[:, window:] = total[:, window:] - total[:, :-window]
-    counts = np.minimum(np.arange(1, values.shape[1] + 1), window)
-    return total / counts
-
-
-def episode_matrix(results: pd.DataFrame, reading: str, domain: str, method: str,
-                   metric: str) -> np.ndarray | None:
-    """One curve of the results table as an array of shape (runs, episodes), or None if absent.
-
-    Raises
-    ------
-    UnknownNameError
-        If ``metric`` is not a column.
-    InvalidSettingsError
-        If the curve's runs do not all have the same episodes (a corrupt or mixed table).
-
-    Examples
-    --------
-    >>> table = pd.DataFrame({"reading": "r", "domain": "d", "method": "q",
-    ...                       "run": [0, 0, 1, 1], "episode": [1, 2, 1, 2],
-    ...                       "steps": [5, 3, 7, 1]})
-    >>> episode_matrix(table, "r", "d", "q", "steps").tolist()
-    [[5.0, 3.0], [7.0, 1.0]]
-    >>> episode_matrix(table, "r", "d", "est", "steps") is None
-    True
-    """
-    if metric not in results.columns:
-        raise UnknownNameError(f"unknown metric {metric!r}; columns are {list(results.columns)}")
-    rows = results[(results["reading"] == reading) & (results["domain"] == domain)
-                   & (results["method"] == method)]
-    if rows.empty:
-        return None
-    episodes = rows.groupby("run")["episode"].apply(frozenset)
-    if rows.duplicated(["run", "episode"]).any() or episodes.nunique() != 1:
-        raise InvalidSettingsError(
-            f"results for {reading}/{domain}/{method} do not hold one row per (run, episode) "
-            "for the same episodes in every run")
-    return rows.pivot(index="run", columns="episode", values=metric).to_numpy(dtype=float)
 
 
 def _panel_note(rows: pd.DataFrame, n_runs: int, smooth: int | None) -> str:

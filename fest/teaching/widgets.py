@@ -15,8 +15,12 @@ import ipywidgets
 from IPython import get_ipython
 from IPython.display import display
 from matplotlib.figure import Figure
+from matplotlib.patches import Circle, Rectangle
 
-from fest.errors import InvalidSettingsError
+from fest.checks import check_int
+from fest.domains import room, taxi
+from fest.errors import InvalidActionError, InvalidHistoryError, InvalidSettingsError
+from fest.experiments.runs import run
 from fest.settings import Settings
 from fest.structures.factored_est import MODES, FactoredEST
 from fest.structures.history import History
@@ -59,8 +63,7 @@ def build_insertions(histories: Sequence[History], step: int, mode: str = "thesi
     [0, 9, 13]
     """
     n = len(histories)
-    if isinstance(step, bool) or not isinstance(step, int) or not 0 <= step <= n:
-        raise InvalidSettingsError(f"step must be an integer in [0, {n}], got {step!r}")
+    check_int("step", step, minimum=0, maximum=n)
     if mode not in MODES:
         raise InvalidSettingsError(f"mode must be one of {MODES}, got {mode!r}")
     structure = FactoredEST(settings or Settings(), mode=mode, variables=variables)
@@ -232,8 +235,6 @@ def plot_settings_run(domain: str, method: str, settings: Settings, runs: int = 
     >>> [ax.get_ylabel() for ax in fig.axes]
     ['steps (mean of 2 runs)', 'structure size (units)']
     """
-    from fest.experiments.runs import run
-
     table = run(domain, method, runs=runs, episodes=episodes, seed=seed, settings=settings,
                 progress=False)
     by_episode = table.groupby("episode")
@@ -375,8 +376,6 @@ def play_actions(env: Any, actions: Sequence[int | str], seed: int = 0,
     >>> [fest.make("taxi").decode(s)["y"] for s in h.states], h.actions
     ([1, 2, 3, 3], [0, 0, 2])
     """
-    from fest.errors import InvalidActionError
-
     indices = []
     for a in actions:
         if isinstance(a, str):
@@ -397,18 +396,14 @@ def play_actions(env: Any, actions: Sequence[int | str], seed: int = 0,
 
 
 def _taxi_frame(ax: Any, labels: dict[str, Any]) -> None:
-    from matplotlib.patches import Circle, Rectangle
-
-    from fest.domains.taxi import LANDMARKS, MAP, SIZE
-
-    for row, line in enumerate(MAP[1:-1]):  # a '|' between columns is a wall segment
-        y = SIZE - row
-        for col in range(1, SIZE):
+    for row, line in enumerate(taxi.MAP[1:-1]):  # a '|' between columns is a wall segment
+        y = taxi.SIZE - row
+        for col in range(1, taxi.SIZE):
             if line[2 * col] == "|":
                 ax.plot([col + 0.5, col + 0.5], [y - 0.5, y + 0.5], color="k", lw=4,
                         gid="wall")
     target = labels["Dest"]  # before pickup the passenger's landmark, after it the destination
-    for name, (x, y) in LANDMARKS.items():
+    for name, (x, y) in taxi.LANDMARKS.items():
         ax.add_patch(Rectangle((x - 0.5, y - 0.5), 1, 1, fc="#fcf3cf" if name == target
                                else "#eaeded", ec="none", zorder=0,
                                gid="target" if name == target else "landmark"))
@@ -419,34 +414,30 @@ def _taxi_frame(ax: Any, labels: dict[str, Any]) -> None:
                         gid="taxi"))
     ax.text(x, y, "taxi+P" if carrying else "taxi", ha="center", va="center", fontsize=7)
     if not carrying:
-        px, py = LANDMARKS[labels["Pass"]]
+        px, py = taxi.LANDMARKS[labels["Pass"]]
         ax.text(px + 0.3, py - 0.3, "P", ha="center", va="center", color="tab:red",
                 fontsize=11, fontweight="bold", gid="passenger")
-    ax.set_xlim(0.5, SIZE + 0.5)
-    ax.set_ylim(0.5, SIZE + 0.5)
+    ax.set_xlim(0.5, taxi.SIZE + 0.5)
+    ax.set_ylim(0.5, taxi.SIZE + 0.5)
 
 
 def _room_frame(ax: Any, env: Any, labels: dict[str, Any]) -> None:
-    from matplotlib.patches import Circle, Rectangle
-
-    from fest.domains.room import SIZE, WALL_X
-
-    for x in range(1, SIZE + 1):
-        for y in range(1, SIZE + 1):
+    for x in range(1, room.SIZE + 1):
+        for y in range(1, room.SIZE + 1):
             if not env.is_open(x, y):
                 ax.add_patch(Rectangle((x - 0.5, y - 0.5), 1, 1, fc="k", gid="wall"))
     if env.wall == "thin":
-        for y in range(1, SIZE + 1):
+        for y in range(1, room.SIZE + 1):
             if y != env.door:
-                ax.plot([WALL_X - 0.5] * 2, [y - 0.5, y + 0.5], color="k", lw=4, gid="wall")
+                ax.plot([room.WALL_X - 0.5] * 2, [y - 0.5, y + 0.5], color="k", lw=4, gid="wall")
     for obs in env.valid_states():
         if env.is_terminal(obs):
             gx, gy = (env.variables[i].values[v] for i, v in enumerate(obs))
             ax.text(gx, gy, "G", ha="center", va="center", fontsize=12, fontweight="bold",
                     color="tab:green", gid="goal")
     ax.add_patch(Circle((labels["x"], labels["y"]), 0.3, fc="tab:orange", ec="k", gid="agent"))
-    ax.set_xlim(0.5, SIZE + 0.5)
-    ax.set_ylim(SIZE + 0.5, 0.5)  # y grows downwards in room (S top left)
+    ax.set_xlim(0.5, room.SIZE + 0.5)
+    ax.set_ylim(room.SIZE + 0.5, 0.5)  # y grows downwards in room (S top left)
 
 
 def _table_frame(ax: Any, env: Any, labels: dict[str, Any],
@@ -503,13 +494,10 @@ def draw_episode_frame(env: Any, history: History, t: int,
     >>> draw_episode_frame(env, h, 1).axes[0].get_title()
     'taxi: t = 1 of 2, next pickup (reward -10)'
     """
-    from fest.errors import InvalidHistoryError
-
     if not isinstance(history, History):
         raise InvalidHistoryError(f"expected a fest.structures.history.History, got {history!r}")
     n = len(history)
-    if isinstance(t, bool) or not isinstance(t, int) or not 0 <= t <= n:
-        raise InvalidSettingsError(f"t must be an integer in [0, {n}], got {t!r}")
+    check_int("t", t, minimum=0, maximum=n)
     labels = env.decode(history.states[t])
     fig = Figure(figsize=figsize, layout="constrained")
     ax = fig.add_subplot()

@@ -1,0 +1,252 @@
+"""A reproduction of Chapter 4: its plan, its sweep jobs, and where its results live.
+
+The experiments of Sec. 4.1 ("100 experiments are run with 50 episodes") are run for every
+reading of Table 4.1 in :data:`fest.settings.READINGS`: coffee, taxi and room with
+Q-learning, EST and factored-EST, and taxi-loc with HEXQ as well for Fig. 4.21.
+
+Sizes (:data:`PLANS`): "full" is the thesis' 100 runs x 50 episodes; "quick" (``make run``)
+is 10 runs x 50 episodes with the literal reading's ``max_steps`` capped (its lambda 0.9 makes
+taxi episodes run to the 10,000-step limit); any other size is "custom". Each size has its
+own folders, ``data/results/<size>/`` and ``data/figures/<size>/``; the claims of the full
+size go to ``docs/claims.md``, the others' to their results folder. Output of one size never
+goes into another's folder (:func:`check_separate`). Full and custom runs are resumable (one
+file per run, :func:`fest.experiments.runs.sweep`); quick runs are computed afresh each time.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from fest.checks import check_int
+from fest.domains import DOMAINS
+from fest.errors import InvalidSettingsError, ResultsError
+from fest.experiments.runs import Job, sweep
+from fest.settings import READINGS, Settings
+
+__all__ = [
+    "BASE_METHODS",
+    "CHAPTER4_DOMAINS",
+    "META_FILE",
+    "NOTEBOOK_RESULTS",
+    "NOT_ENUMERABLE",
+    "PLANS",
+    "REPRODUCE_DOMAINS",
+    "RESULTS_FILE",
+    "Plan",
+    "check_separate",
+    "export_notebook_results",
+    "folders",
+    "load_results",
+    "plan_jobs",
+    "run_jobs",
+    "save_results",
+]
+
+#: Domains whose state space is too large to enumerate with default options.
+NOT_ENUMERABLE = ("distractors",)
+#: Domains that ``fest reproduce`` solves by value iteration, in ``fest.DOMAINS`` order.
+REPRODUCE_DOMAINS = tuple(name for name in DOMAINS if name not in NOT_ENUMERABLE)
+#: The domains of Chapter 4; taxi-loc is only for Fig. 4.21 (HEXQ).
+CHAPTER4_DOMAINS = ("coffee", "taxi", "room", "taxi-loc")
+
+
+#: Methods run on every Chapter 4 domain.
+BASE_METHODS = ("q", "est", "fest")
+
+
+#: Where the notebook's committed quick-size results live.
+NOTEBOOK_RESULTS = Path("data", "results", "notebook", "results.csv")
+#: The combined results table of a reproduction (gzip CSV).
+RESULTS_FILE = "results.csv.gz"
+#: What a reproduction ran: size, runs, episodes, seed, settings per reading.
+META_FILE = "meta.json"
+
+
+@dataclass(frozen=True)
+class Plan:
+    """How big a reproduction is.
+
+    Attributes
+    ----------
+    runs, episodes : int
+    seed : int
+    max_steps : mapping reading -> int
+        Caps of ``Settings.max_steps`` per reading (a reading not listed keeps its own).
+
+    Examples
+    --------
+    >>> PLANS["quick"].size, PLANS["full"].size, Plan(runs=3, episodes=5).size
+    ('quick', 'full', 'custom')
+    >>> PLANS["quick"].settings("literal").max_steps
+    300
+    """
+
+    runs: int
+    episodes: int
+    seed: int = 0
+    max_steps: Mapping[str, int] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name in ("runs", "episodes"):
+            check_int(name, getattr(self, name), minimum=1)
+        check_int("seed", self.seed, minimum=0)
+        object.__setattr__(self, "max_steps", dict(self.max_steps))
+
+    @property
+    def size(self) -> str:
+        """'quick' or 'full' if this is that plan (seed aside), else 'custom'."""
+        for name in ("quick", "full"):
+            known = PLANS[name]
+            if (self.runs, self.episodes, self.max_steps) == \
+                    (known.runs, known.episodes, known.max_steps):
+                return name
+        return "custom"
+
+    def settings(self, reading: str) -> Settings:
+        """The settings of ``reading`` with this plan's cap applied."""
+        if reading not in READINGS:
+            raise InvalidSettingsError(
+                f"unknown reading {reading!r}; expected one of {sorted(READINGS)}")
+        settings = READINGS[reading]
+        cap = self.max_steps.get(reading)
+        return settings if cap is None else settings.replace(max_steps=min(cap,
+                                                                           settings.max_steps))
+
+
+#: The thesis' size and the quick one (a 300-step cap keeps the literal taxi runs in budget).
+PLANS = {"full": Plan(runs=100, episodes=50),
+         "quick": Plan(runs=10, episodes=50, max_steps={"literal": 300})}
+
+
+def plan_jobs(plan: Plan, domains: Iterable[str] = CHAPTER4_DOMAINS,
+              readings: Iterable[str] = tuple(READINGS)) -> list[Job]:
+    """The sweep jobs of a reproduction: (reading, domain, method) in that nesting order.
+
+    coffee, taxi and room get Q, EST and factored-EST; taxi-loc (Fig. 4.21) gets them and
+    HEXQ. Other domains are ignored.
+
+    Returns
+    -------
+    list of fest.experiments.runs.Job
+
+    Examples
+    --------
+    >>> jobs = plan_jobs(Plan(runs=2, episodes=3), ["taxi", "example"], ["working"])
+    >>> [(j.reading, j.domain, j.method) for j in jobs]
+    [('working', 'taxi', 'q'), ('working', 'taxi', 'est'), ('working', 'taxi', 'fest')]
+    """
+    jobs = []
+    for reading in readings:
+        settings = plan.settings(reading)
+        for domain in (d for d in CHAPTER4_DOMAINS if d in set(domains)):
+            methods = (*BASE_METHODS, "hexq") if domain == "taxi-loc" else BASE_METHODS
+            jobs += [Job(domain, m, plan.runs, plan.episodes, plan.seed, settings,
+                         reading=reading) for m in methods]
+    return jobs
+
+
+def run_jobs(jobs: Sequence[Job], out: Path, workers: int = 1,
+             progress: bool = False) -> pd.DataFrame:
+    """Run ``jobs`` with :func:`fest.experiments.runs.sweep` into ``out``; add ``max_steps``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The sweep's table (``reading, domain, options, method`` and the run columns) with a
+        ``max_steps`` column: the cap each row ran under.
+    """
+    table = sweep(jobs, out=out, workers=workers, progress=progress)
+    caps = {job.reading: job.settings.max_steps for job in jobs}
+    return table.assign(max_steps=table["reading"].map(caps))
+
+
+def folders(size: str, root: Path = Path(".")) -> dict[str, Path]:
+    """Output locations of a size: ``results``, ``figures`` and the ``claims`` file.
+
+    Examples
+    --------
+    >>> {k: v.as_posix() for k, v in folders("quick").items()}
+    {'results': 'data/results/quick', 'figures': 'data/figures/quick', 'claims': 'data/results/quick/claims.md'}
+    >>> folders("full")["claims"].as_posix()
+    'docs/claims.md'
+    """  # noqa: E501
+    results = root / "data" / "results" / size
+    claims = root / "docs" / "claims.md" if size == "full" else results / "claims.md"
+    return {"results": results, "figures": root / "data" / "figures" / size, "claims": claims}
+
+
+def check_separate(size: str, paths: Iterable[Path]) -> None:
+    """Refuse output paths that lie in another size's folder (a folder named after it).
+
+    Raises
+    ------
+    InvalidSettingsError
+        If a path has a component named like another size ("quick", "full", "custom").
+
+    Examples
+    --------
+    >>> check_separate("quick", [Path("data/results/quick")])
+    >>> check_separate("quick", [Path("data/results/full")])
+    Traceback (most recent call last):
+    ...
+    fest.errors.InvalidSettingsError: quick output must not go into data/results/full (a 'full' folder); choose another folder
+    """  # noqa: E501
+    others = {"quick", "full", "custom"} - {size}
+    for path in paths:
+        clash = others & set(Path(path).parts)
+        if clash:
+            raise InvalidSettingsError(
+                f"{size} output must not go into {Path(path).as_posix()} (a "
+                f"{sorted(clash)[0]!r} folder); choose another folder")
+
+
+def save_results(results: pd.DataFrame, out: Path, meta: Mapping[str, Any]) -> Path:
+    """Write the combined table (gzip CSV, reproducible bytes) and its ``meta.json`` into ``out``.
+
+    Returns
+    -------
+    Path
+        The table's file.
+    """
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / RESULTS_FILE
+    results.to_csv(path, index=False, compression={"method": "gzip", "mtime": 0})
+    (out / META_FILE).write_text(json.dumps(dict(meta), indent=2, sort_keys=True) + "\n",
+                                 encoding="utf-8")
+    return path
+
+
+def load_results(out: Path, size: str | None = None) -> pd.DataFrame:
+    """Read what :func:`save_results` wrote; with ``size``, check it is that size's output.
+
+    Raises
+    ------
+    ResultsError
+        If the files are missing or ``meta.json`` names another size.
+    """
+    path, meta_path = Path(out) / RESULTS_FILE, Path(out) / META_FILE
+    if not path.exists() or not meta_path.exists():
+        raise ResultsError(f"no results in {out}: expected {RESULTS_FILE} and {META_FILE}")
+    meta = json.loads(meta_path.read_text(encoding="utf-8"))
+    if size is not None and meta.get("size") != size:
+        raise ResultsError(
+            f"{out} holds {meta.get('size')!r} results, not {size!r}: sizes are never mixed")
+    return pd.read_csv(path, keep_default_na=False)
+
+
+def export_notebook_results(results: pd.DataFrame, path: Path = NOTEBOOK_RESULTS) -> Path:
+    """Write the committed results of notebook 09: the table, floats to 4 significant digits.
+
+    Returns
+    -------
+    Path
+    """
+    path.parent.mkdir(parents=True, exist_ok=True)
+    results.to_csv(path, index=False, float_format="%.4g")
+    return path

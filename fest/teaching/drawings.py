@@ -1,0 +1,176 @@
+"""The drawings of ``fest draw``: each kind is one entry of :data:`DRAWINGS`.
+
+A kind draws one structure or value table of a domain into a matplotlib Axes; :func:`draw`
+checks the request (kind, domain, arguments, output file) before any work and writes a PNG
+or an SVG (text kept as text).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import matplotlib.pyplot as plt
+
+from fest.domains import DOMAINS, make
+from fest.errors import UsageError
+from fest.models.dp import value_iteration
+from fest.teaching import plotting
+
+__all__ = ["DRAWINGS", "ENUMERABLE", "FIGURE_FORMATS", "Drawing", "check_output", "draw"]
+
+#: Domains small enough to enumerate with default options.
+ENUMERABLE = tuple(name for name in DOMAINS if name != "distractors")
+
+
+def check_output(out: Path, suffixes: Sequence[str]) -> None:
+    """Refuse an output file that cannot be written, before any work is done.
+
+    Raises
+    ------
+    UsageError
+        If ``out`` does not end in one of ``suffixes``, its folder does not exist, or the
+        folder (or an existing ``out``) is not writable.
+
+    Examples
+    --------
+    >>> check_output(Path("/nonexistent/m.png"), (".png",))
+    Traceback (most recent call last):
+    ...
+    fest.errors.UsageError: cannot write '/nonexistent/m.png': the folder '/nonexistent' does not exist
+    """  # noqa: E501
+    if out.suffix.lower() not in suffixes:
+        raise UsageError(f"{str(out)!r} does not end in {' or '.join(suffixes)}")
+    folder = out.parent
+    if not folder.is_dir():
+        raise UsageError(f"cannot write {str(out)!r}: the folder {str(folder)!r} does not exist")
+    if not os.access(folder, os.W_OK) or (out.exists() and not os.access(out, os.W_OK)):
+        raise UsageError(f"cannot write {str(out)!r}: permission denied")
+
+
+@dataclass(frozen=True)
+class Drawing:
+    """One kind of ``fest draw``: what it shows and how.
+
+    Attributes
+    ----------
+    help : str
+        One line for ``fest draw --help``.
+    draw : callable (env, ax, *params) -> object
+        Draws into the matplotlib Axes; may raise :class:`UsageError`.
+    params : tuple of (name, choices)
+        The arguments after the domain: a name for messages and a function of the
+        environment giving the allowed values.
+    domains : tuple of str
+        The domains it can draw.
+    figsize : tuple of float
+    """
+
+    help: str
+    draw: Callable[..., Any]
+    params: tuple[tuple[str, Callable[[Any], Sequence[str]]], ...] = ()
+    domains: tuple[str, ...] = ENUMERABLE
+    figsize: tuple[float, float] = (6.4, 4.8)
+
+
+def _actions(env: Any) -> Sequence[str]:
+    return env.actions
+
+
+def _draw_values(env: Any, ax: Any) -> None:
+    solution = value_iteration(env.to_mdp(), theta=1e-8)
+    plotting.plot_grid_values(env, solution.values, solution.policy, ax=ax)
+    ax.set_title(f"{env.name}: V* and greedy policy (value iteration)")
+
+
+def _draw_cpt(env: Any, ax: Any, action: str, variable: str) -> None:
+    cpts = env.fmdp.dbns[env.actions.index(action)].cpts
+    if variable not in cpts:
+        raise UsageError(f"variable {variable!r} has no CPT under {action!r} (it keeps its "
+                         f"value); variables with one: {', '.join(cpts)}")
+    plotting.draw_tree(cpts[variable], ax=ax,
+                                     title=f"CPT of {variable}' under {action}")
+
+
+def _variables(env: Any) -> Sequence[str]:
+    return [v.name for v in env.variables]
+
+
+#: The kinds of ``fest draw``; a new kind is one entry.
+DRAWINGS: dict[str, Drawing] = {
+    "mdp": Drawing("the enumerated MDP as a graph (Fig. 2.1)",
+                   lambda env, ax: plotting.draw_mdp(env.to_mdp(), ax=ax),
+                   domains=("example",), figsize=(7, 6)),
+    "dbn": Drawing("the DBN of one action (Sec. 2.4.1)",
+                   lambda env, ax, action: plotting.draw_dbn(env.fmdp, action, ax=ax),
+                   params=(("action", _actions),), figsize=(5, 5)),
+    "cpt": Drawing("the CPT tree of a variable under an action (Fig. 4.1)", _draw_cpt,
+                   params=(("action", _actions), ("variable", _variables))),
+    "reward": Drawing("the reward tree of an action",
+                      lambda env, ax, action: plotting.draw_tree(
+                          env.fmdp.rewards[env.actions.index(action)], ax=ax,
+                          title=f"reward tree of {action}"),
+                      params=(("action", _actions),)),
+    "values": Drawing("optimal values and greedy policy of a grid domain (value iteration)",
+                      _draw_values, domains=("room",), figsize=(6, 5.5)),
+}
+#: Formats of ``fest draw``, by file extension.
+FIGURE_FORMATS = (".png", ".svg")
+
+
+def draw(kind: str, domain: str, params: Sequence[str], out: Path) -> Path:
+    """Draw figure ``kind`` of ``domain`` into the file ``out`` (PNG or SVG, by extension).
+
+    Parameters
+    ----------
+    kind : str
+        A key of :data:`DRAWINGS`.
+    domain : str
+        One of the kind's domains.
+    params : sequence of str
+        The kind's parameters (e.g. the action of ``dbn``).
+    out : Path
+        The file; its folder must exist.
+
+    Returns
+    -------
+    Path
+        ``out``.
+
+    Raises
+    ------
+    UsageError
+        If the kind, domain, number of parameters or a parameter's value is not allowed, or
+        ``out`` cannot be written (no such folder, not writable, not .png/.svg); the message
+        names the bad value and the allowed ones.
+    """
+    if kind not in DRAWINGS:
+        raise UsageError(f"unknown kind {kind!r}; expected one of {', '.join(DRAWINGS)}")
+    drawing = DRAWINGS[kind]
+    if domain not in drawing.domains:
+        raise UsageError(f"{kind!r} cannot draw domain {domain!r}; it draws "
+                         f"{', '.join(drawing.domains)}")
+    names = [name for name, _ in drawing.params]
+    if len(params) != len(names):
+        wanted = " ".join(n.upper() for n in names) or "no arguments"
+        raise UsageError(f"{kind!r} takes {wanted} after the domain, got {list(params)}")
+    env = make(domain)
+    for (name, choices), value in zip(drawing.params, params, strict=True):
+        allowed = list(choices(env))
+        if value not in allowed:
+            raise UsageError(f"{name} {value!r} is not one of {domain}'s: {', '.join(allowed)}")
+    check_output(out, FIGURE_FORMATS)
+    # SVG text stays text (searchable, smaller); no date or version in the file
+    metadata = {"Software": None} if out.suffix.lower() == ".png" else {"Date": None}
+    with plt.rc_context({"svg.fonttype": "none"}):
+        fig, ax = plt.subplots(figsize=drawing.figsize)
+        try:
+            drawing.draw(env, ax, *params)
+            fig.tight_layout()
+            fig.savefig(out, dpi=120, metadata=metadata)
+        finally:
+            plt.close(fig)
+    return out

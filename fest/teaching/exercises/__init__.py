@@ -1,0 +1,83 @@
+"""Checks for the notebook exercises: a clear verdict and a hint, never a bare assert.
+
+Every notebook ends with exercises; the cell after a student's answer calls one of the
+``check_*`` functions of this package. A check computes the reference answer with the
+library (so it never goes stale), compares, and returns a :class:`Verdict` that prints as one
+line (plus a hint when wrong). Checks accept wrong answers of the wrong type gracefully: they
+say what was expected instead of raising from deep inside.
+
+The checks live in one module per notebook topic (``mdp``: 01-02, ``rl``: 03, ``est``:
+04-05, ``factored_est``: 06-07, ``hexq``: 08, ``experiments``: 09, ``scaling``: 10-11) and
+are all re-exported here, with :class:`Verdict`.
+"""
+
+from __future__ import annotations
+
+from fest.teaching.exercises.base import Verdict
+from fest.teaching.exercises.est import (
+    check_est_stored_return,
+    check_factored_count,
+    check_probable_histories,
+    check_replayed_state,
+    check_state_diff,
+)
+from fest.teaching.exercises.experiments import (
+    check_bootstrap_ci,
+    check_mean_curve,
+    check_window_means,
+)
+from fest.teaching.exercises.factored_est import (
+    check_conflation_share,
+    check_decays_until_pruned,
+    check_fest_size,
+    check_tree_edges,
+)
+from fest.teaching.exercises.hexq import (
+    check_first_optimal_episode,
+    check_level1_exits,
+    check_variable_order,
+)
+from fest.teaching.exercises.mdp import (
+    check_bellman_backup,
+    check_expected_reward,
+    check_greedy_policy,
+    check_policy_value,
+    check_state_count,
+)
+from fest.teaching.exercises.rl import check_boltzmann_probabilities, check_q_update
+from fest.teaching.exercises.scaling import (
+    check_continuation_units,
+    check_loglog_slope,
+    check_optimal_start_value,
+    check_parents,
+)
+
+__all__ = [
+    "Verdict",
+    "check_bellman_backup",
+    "check_boltzmann_probabilities",
+    "check_bootstrap_ci",
+    "check_conflation_share",
+    "check_continuation_units",
+    "check_decays_until_pruned",
+    "check_est_stored_return",
+    "check_expected_reward",
+    "check_factored_count",
+    "check_fest_size",
+    "check_first_optimal_episode",
+    "check_greedy_policy",
+    "check_level1_exits",
+    "check_loglog_slope",
+    "check_mean_curve",
+    "check_optimal_start_value",
+    "check_parents",
+    "check_policy_value",
+    "check_probable_histories",
+    "check_q_update",
+    "check_replayed_state",
+    "check_state_count",
+    "check_state_diff",
+    "check_tree_edges",
+    "check_variable_order",
+    "check_window_means",
+]

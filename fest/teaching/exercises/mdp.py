@@ -1,0 +1,186 @@
+"""Exercise checks of the MDP notebooks (01 and 02): rewards, Bellman backups, policies."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from fest.checks import is_int
+from fest.models.dp import policy_evaluation
+from fest.models.mdp import MDP
+from fest.teaching.exercises.base import Verdict, as_float, not_whole
+
+__all__ = ["check_bellman_backup", "check_expected_reward", "check_greedy_policy",
+           "check_policy_value", "check_state_count"]
+
+
+def _random_mdps(n: int, seed: int) -> list[MDP]:
+    """Small random MDPs (with one terminal state) on which functions are checked."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        S, A = int(rng.integers(2, 6)), int(rng.integers(1, 4))
+        P = rng.dirichlet(np.ones(S), size=(A, S))
+        R = rng.normal(size=(A, S, S)).round(2)
+        out.append(MDP(P, R, gamma=float(rng.uniform(0.5, 0.95)), terminal=[S - 1]))
+    return out
+
+
+def check_expected_reward(mdp: MDP, s: int, a: int, answer: object) -> Verdict:
+    """Exercise: the expected immediate reward ``r(s, a) = sum_s' T(s, a, s') R^a_{ss'}``.
+
+    Examples
+    --------
+    >>> m = MDP(P=[[[0.5, 0.5], [0.0, 1.0]]], R=[[[2.0, 4.0], [0.0, 0.0]]], gamma=0.9)
+    >>> check_expected_reward(m, 0, 0, 3.0)
+    [correct] expected reward: r(s0, a0) = 3
+    """
+    name = "expected reward"
+    expected = float(mdp.r[a, s])
+    value = as_float(answer)
+    if value is None:
+        return Verdict(name, False, f"expected a number, got {answer!r}")
+    if abs(value - expected) <= 1e-6:
+        return Verdict(name, True, f"r({mdp.states[s]}, {mdp.actions[a]}) = {expected:g}")
+    hint = "weight each next state's reward by its transition probability and add them up"
+    if mdp.R.ndim == 3 and abs(value - float(mdp.R[a, s].sum())) <= 1e-6:
+        hint = "you added the rewards without weighting them by T(s, a, s')"
+    return Verdict(name, False, f"got {value:g}, which is not r(s, a)", hint)
+
+
+def check_bellman_backup(backup: Callable[[MDP, np.ndarray, int], float],
+                         n_cases: int = 20, seed: int = 0) -> Verdict:
+    """Exercise: write ``backup(mdp, V, s)``, one Bellman optimality backup of state ``s``.
+
+    The reference is ``max_a sum_s' P[a, s, s'] (R[a, s, s'] + gamma V[s'])`` (Alg. 2, line 8
+    with the max over actions), with 0 at terminal states. Common mistakes get their own hint.
+
+    Examples
+    --------
+    >>> def backup(mdp, V, s):
+    ...     if mdp.terminal[s]:
+    ...         return 0.0
+    ...     return max((mdp.P[a, s] * (mdp.R[a, s] + mdp.gamma * V)).sum()
+    ...                for a in range(mdp.n_actions))
+    >>> check_bellman_backup(backup)
+    [correct] Bellman backup: matches max_a Q(s, a) on 20 random MDPs
+    """
+    name = "Bellman backup"
+    rng = np.random.default_rng(seed + 1)
+    for mdp in _random_mdps(n_cases, seed):
+        V = rng.normal(size=mdp.n_states).round(2)
+        V[mdp.terminal] = 0.0
+        Q = mdp.q_values(V)
+        for s in range(mdp.n_states):
+            try:
+                value = as_float(backup(mdp, V.copy(), s))
+            except NotImplementedError:
+                raise
+            except Exception as err:  # a student's bug: report it, don't crash the check
+                return Verdict(name, False, f"your function raised {type(err).__name__}: {err}",
+                               "call it as backup(mdp, V, s) and return one number")
+            expected = float(Q[:, s].max())
+            if value is None:
+                return Verdict(name, False, "your function must return a number",
+                               "return max over actions of the expected one-step value")
+            if abs(value - expected) > 1e-6:
+                return Verdict(name, False, f"state {s}: got {value:.4f}, expected "
+                               f"{expected:.4f}", _backup_hint(mdp, V, s, value))
+    return Verdict(name, True, f"matches max_a Q(s, a) on {n_cases} random MDPs")
+
+
+def _backup_hint(mdp: MDP, V: np.ndarray, s: int, value: float) -> str:
+    if mdp.terminal[s]:
+        return "a terminal state has value 0: nothing more is collected there"
+    mistakes = {
+        "you took the min over actions, not the max": (mdp.r + mdp.gamma * mdp.P @ V).min(0)[s],
+        "gamma is missing: discount the next state's value":
+            (mdp.r + mdp.P @ V).max(0)[s],
+        "the immediate reward is missing": (mdp.gamma * mdp.P @ V).max(0)[s],
+        "you averaged over actions instead of taking the max":
+            (mdp.r + mdp.gamma * mdp.P @ V).mean(0)[s],
+    }
+    for hint, wrong in mistakes.items():
+        if abs(value - float(wrong)) <= 1e-6:
+            return hint
+    return "Q(s, a) = sum over s' of T(s, a, s') * (R + gamma * V(s')); take the max over a"
+
+
+def check_greedy_policy(mdp: MDP, V: np.ndarray, policy: object) -> Verdict:
+    """Exercise: the greedy policy of values ``V`` (Alg. 2 lines 12-14); any maximiser is right.
+
+    Examples
+    --------
+    >>> m = MDP(P=[[[1.0, 0.0], [0.0, 1.0]], [[0.0, 1.0], [0.0, 1.0]]],
+    ...         R=[[0.0, 0.0], [1.0, 0.0]], gamma=0.9, terminal=[1])
+    >>> check_greedy_policy(m, np.zeros(2), [1, 0])
+    [correct] greedy policy: every action attains the max of Q(s, .)
+    """
+    name = "greedy policy"
+    try:
+        pi = np.asarray(policy, dtype=int).ravel()
+    except (TypeError, ValueError):
+        return Verdict(name, False, f"expected one action index per state, got {policy!r}")
+    if pi.shape != (mdp.n_states,) or np.any((pi < 0) | (pi >= mdp.n_actions)):
+        return Verdict(name, False, f"expected {mdp.n_states} action indices in "
+                       f"0..{mdp.n_actions - 1}, got {pi.tolist()}")
+    Q = mdp.q_values(np.asarray(V, dtype=float))
+    states = np.arange(mdp.n_states)
+    wrong = np.flatnonzero((Q[pi, states] < Q.max(axis=0) - 1e-9) & ~mdp.terminal)
+    if wrong.size:
+        s = int(wrong[0])
+        return Verdict(name, False, f"in state {mdp.states[s]} action {mdp.actions[pi[s]]} "
+                       f"is worth {Q[pi[s], s]:.4f} < best {Q[:, s].max():.4f}",
+                       "pick argmax_a of Q(s, a), computed from V with one backup")
+    return Verdict(name, True, "every action attains the max of Q(s, .)")
+
+
+def check_policy_value(mdp: MDP, policy: np.ndarray, values: object) -> Verdict:
+    """Exercise: the value of a fixed policy (Bellman equation 2.1), e.g. by a linear solve.
+
+    Examples
+    --------
+    >>> m = MDP(P=[[[0.5, 0.5], [0.0, 1.0]]], R=[[1.0, 0.0]], gamma=1.0, terminal=[1])
+    >>> check_policy_value(m, np.array([0, 0]), [2.0, 0.0])
+    [correct] policy value: V^pi solves the Bellman equation (2.1)
+    """
+    name = "policy value"
+    expected = policy_evaluation(mdp, np.asarray(policy))
+    try:
+        v = np.asarray(values, dtype=float).ravel()
+    except (TypeError, ValueError):
+        return Verdict(name, False, f"expected one number per state, got {values!r}")
+    if v.shape != expected.shape:
+        return Verdict(name, False, f"expected {expected.size} values, got {v.size}")
+    if np.allclose(v, expected, atol=1e-4):
+        return Verdict(name, True, "V^pi solves the Bellman equation (2.1)")
+    s = int(np.argmax(np.abs(v - expected)))
+    return Verdict(name, False, f"state {mdp.states[s]}: got {v[s]:.4f}, expected "
+                   f"{expected[s]:.4f}", "V = r_pi + gamma P_pi V: solve it, or iterate it "
+                   "until it stops changing; terminal states are 0")
+
+
+def check_state_count(env, answer: object) -> Verdict:
+    """Exercise: how many valid states a domain has (what ``env.to_mdp()`` enumerates).
+
+    Examples
+    --------
+    >>> import fest
+    >>> check_state_count(fest.make("room"), 73)
+    [correct] state count: room has 73 valid states
+    """
+    name = "state count"
+    expected = len(env.valid_states())
+    product = 1
+    for var in env.variables:
+        product *= len(var)
+    if not is_int(answer):
+        return not_whole(name, answer)
+    if answer == expected:
+        return Verdict(name, True, f"{env.name} has {expected} valid states")
+    hint = "count env.valid_states(), or reason which value combinations cannot happen"
+    if answer == product:
+        hint = (f"{product} is the product of the variables' sizes; some combinations are "
+                "invalid (read the domain's docstring)")
+    return Verdict(name, False, f"{answer} is not the number of valid states", hint)
