@@ -1,4 +1,4 @@
-"""Checks of user input, written once: is this an integer, a real number, in range?
+"""Checks of user input, written once: is this an integer, a real number, in range, a writable file?
 
 ``bool`` is a subclass of ``int`` in Python, so ``isinstance(True, int)`` holds; every check
 here refuses booleans, and accepts numpy's integer and floating scalars. Public entry points
@@ -25,12 +25,15 @@ from __future__ import annotations
 
 import math
 import numbers
+import os
+from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
-from fest.errors import InvalidSettingsError
+from fest.errors import InvalidSettingsError, UsageError
 
-__all__ = ["check_int", "check_real", "is_int", "is_real"]
+__all__ = ["check_folder", "check_int", "check_output", "check_real", "is_int", "is_real"]
 
 
 def is_int(value: object) -> bool:
@@ -97,3 +100,59 @@ def check_real(name: str, value: object, low: float = -math.inf, high: float = m
         bounds = "" if (low, high) == (-math.inf, math.inf) else f" in [{low:g}, {high:g}]"
         raise error(f"{name} must be a number{bounds}, got {value!r}")
     return float(value)  # type: ignore[arg-type]
+
+
+def check_output(out: Path, suffixes: Sequence[str] | None = None) -> None:
+    """Refuse an output file that cannot be written, before any work is done.
+
+    Raises
+    ------
+    UsageError
+        If ``out`` does not end in one of ``suffixes`` (when given), its folder does not
+        exist, or the folder (or an existing ``out``) is not writable.
+
+    Examples
+    --------
+    >>> check_output(Path("no-such-folder/m.png"), (".png",))
+    Traceback (most recent call last):
+    ...
+    fest.errors.UsageError: cannot write 'no-such-folder/m.png': the folder 'no-such-folder' does not exist
+    """  # noqa: E501
+    if suffixes is not None and out.suffix.lower() not in suffixes:
+        raise UsageError(f"{str(out)!r} does not end in {' or '.join(suffixes)}")
+    if out.is_dir():
+        raise UsageError(f"cannot write {str(out)!r}: it is a folder, expected a file")
+    folder = out.parent
+    if not folder.is_dir():
+        raise UsageError(f"cannot write {str(out)!r}: the folder {str(folder)!r} does not exist")
+    if not os.access(folder, os.W_OK) or (out.exists() and not os.access(out, os.W_OK)):
+        raise UsageError(f"cannot write {str(out)!r}: permission denied")
+
+
+def check_folder(folder: Path, what: str = "output folder") -> None:
+    """Refuse an output folder that cannot be made or written, before any work is done.
+
+    The folder may not exist yet (it is created later): then its nearest existing ancestor
+    must be a writable folder.
+
+    Raises
+    ------
+    UsageError
+        If ``folder`` (or its nearest existing ancestor) is a file, or is not writable.
+
+    Examples
+    --------
+    >>> check_folder(Path(os.__file__), "--out")  # a file, not a folder
+    Traceback (most recent call last):
+    ...
+    fest.errors.UsageError: --out '...os.py' is a file, expected a folder
+    """
+    existing = folder
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if existing == folder and not folder.is_dir():
+        raise UsageError(f"{what} {str(folder)!r} is a file, expected a folder")
+    if not existing.is_dir():
+        raise UsageError(f"{what} {str(folder)!r} cannot be created: {str(existing)!r} is a file")
+    if not os.access(existing, os.W_OK):
+        raise UsageError(f"{what} {str(folder)!r}: permission denied")

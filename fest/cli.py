@@ -145,3 +145,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except FestError as error:
         print(f"fest {args.command}: error: {error}", file=sys.stderr)
         return 1
+    except OSError as error:  # a file system error no check foresaw: one line, no traceback
+        print(f"fest {args.command}: error: {error}", file=sys.stderr)
+        return 1

@@ -406,9 +406,41 @@ def _after_parsing(argv: list[str], capsys: pytest.CaptureFixture[str]) -> str:
     return err
 
 
-def test_draw_into_a_missing_folder_exits_2(capsys: pytest.CaptureFixture[str]) -> None:
-    err = _after_parsing(["draw", "mdp", "example", "/nonexistent/m.png"], capsys)
-    assert "'/nonexistent/m.png'" in err and "'/nonexistent' does not exist" in err
+def test_draw_into_a_missing_folder_exits_2(tmp_path: Path,
+                                            capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "nonexistent" / "m.png"
+    err = _after_parsing(["draw", "mdp", "example", str(out)], capsys)
+    assert f"'{out}'" in err and f"'{out.parent}' does not exist" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("argv", [["draw", "mdp", "example"], ["run", "example", "q", "--out"],
+                                  ["bench", "--quick", "--out"]], ids=lambda a: a[0])
+def test_a_folder_given_as_the_output_file_exits_2(argv: list[str], tmp_path: Path,
+                                                   capsys: pytest.CaptureFixture[str]) -> None:
+    folder = tmp_path / ("a.csv" if argv[0] == "run" else "a.png")
+    folder.mkdir()
+    err = _after_parsing([*argv, str(folder)], capsys)
+    assert f"'{folder}': it is a folder, expected a file" in err
+    assert list(folder.iterdir()) == []
+
+
+@pytest.mark.parametrize("flag", ["--out", "--figures"])
+def test_reproduce_into_a_folder_under_a_file_exits_2_before_any_work(
+        flag: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "file").write_text("x")
+    other = "--figures" if flag == "--out" else "--out"
+    err = _after_parsing(["reproduce", "--quick", "--domains", "example", flag,
+                          str(tmp_path / "file" / "sub"), other, str(tmp_path / "ok")], capsys)
+    assert "cannot be created" in err and "is a file" in err
+    assert capsys.readouterr().out == "" and sorted(tmp_path.iterdir()) == [tmp_path / "file"]
+
+
+def test_exercises_export_of_a_missing_source_exits_2(tmp_path: Path,
+                                                      capsys: pytest.CaptureFixture[str]) -> None:
+    err = _after_parsing(["exercises", "export", str(tmp_path / "nosuch.ipynb"),
+                          str(tmp_path / "out")], capsys)
+    assert "is not a notebook" in err and list(tmp_path.iterdir()) == []
 
 
 def test_run_into_a_missing_folder_exits_2_before_any_work(
@@ -417,6 +449,15 @@ def test_run_into_a_missing_folder_exits_2_before_any_work(
     monkeypatch.chdir(tmp_path)
     err = _after_parsing(["run", "taxi", "q", "--out", "no/such/folder/x.csv"], capsys)
     assert "'no/such/folder/x.csv'" in err and "'no/such/folder' does not exist" in err
+    assert capsys.readouterr().out == "" and list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("flag", ["--out", "--profile-out"])
+def test_bench_into_a_missing_folder_exits_2_before_any_work(
+        flag: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    missing = tmp_path / "nosuch" / "b.json"
+    err = _after_parsing(["bench", "--quick", flag, str(missing)], capsys)
+    assert f"'{tmp_path / 'nosuch'}' does not exist" in err
     assert capsys.readouterr().out == "" and list(tmp_path.iterdir()) == []
 
 

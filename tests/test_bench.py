@@ -162,7 +162,7 @@ def test_interleaved_freezes_the_collector_while_timing_and_restores_it():
         seen.append((gc.get_freeze_count() > 0, gc.isenabled()))
 
     enabled = gc.isenabled()
-    assert gc.get_freeze_count() == 0
+    gc.unfreeze()  # a clean start whatever ran before in this process
     timing.interleaved({"a": lambda: call}, 2)
     assert seen == [(True, enabled)] * 2
     assert gc.get_freeze_count() == 0 and gc.isenabled() == enabled
@@ -176,9 +176,9 @@ def test_interleaved_freezes_the_collector_while_timing_and_restores_it():
     # a freeze made by the caller is left as it was
     gc.freeze()
     try:
-        frozen = gc.get_freeze_count()
         timing.interleaved({"a": lambda: call}, 1)
-        assert gc.get_freeze_count() == frozen
+        # still frozen (objects that died meanwhile may have left the permanent generation)
+        assert gc.get_freeze_count() > 0
     finally:
         gc.unfreeze()
 

@@ -44,22 +44,57 @@ def _resolve(name: str, modules: dict[str, Path]) -> str | None:
     return None
 
 
-def _imports(path: Path, modules: dict[str, Path]) -> list[tuple[str, int, bool]]:
-    """(imported fest module, line, inside a function) of each import in ``path``."""
+def _lazy_homes() -> dict[str, str]:
+    """``from fest import NAME``: the module each lazy public name of ``fest`` comes from."""
+    import fest
+
+    return {**fest._LAZY, **fest._MODULES}
+
+
+def _imports(path: Path, modules: dict[str, Path],
+             name: str | None = None) -> list[tuple[str, int, bool]]:
+    """(imported module, line, inside a function) of each import in ``path``.
+
+    Relative imports are resolved against the module's package, ``from fest import NAME``
+    through the lazy names of ``fest/__init__.py``, and ``__import__(...)`` or any use of
+    ``importlib`` (but ``importlib.metadata``, which reads package versions) is reported as
+    the import ``importlib``. ``name`` is the module's dotted name (default: from its path).
+    """
     tree = ast.parse(path.read_text(encoding="utf-8"))
+    package = (name or _module_name(path)).split(".")
+    if path.name != "__init__.py":
+        package = package[:-1]
+    lazy = _lazy_homes()
     found = []
+
+    def add(name: str, line: int, in_function: bool) -> None:
+        target = _resolve(name, modules) if name.split(".")[0] == "fest" else None
+        found.append((target or name, line, in_function))
 
     def visit(node: ast.AST, in_function: bool) -> None:
         for child in ast.iter_child_nodes(node):
-            inner = in_function or isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef))
-            names: list[str] = []
+            inner = in_function or isinstance(child, (ast.FunctionDef, ast.AsyncFunctionDef,
+                                                      ast.Lambda))
             if isinstance(child, ast.Import):
-                names = [a.name for a in child.names]
-            elif isinstance(child, ast.ImportFrom) and child.module and child.level == 0:
-                names = [f"{child.module}.{a.name}" for a in child.names]
-            for name in names:
-                target = _resolve(name, modules) if name.split(".")[0] == "fest" else None
-                found.append((target or name, child.lineno, in_function))
+                for alias in child.names:
+                    dodge = alias.name.startswith("importlib") \
+                        and alias.name != "importlib.metadata"
+                    add("importlib" if dodge else alias.name, child.lineno, in_function)
+            elif isinstance(child, ast.ImportFrom):
+                base = child.module or ""
+                if child.level:
+                    base = ".".join([*package[:len(package) - child.level + 1],
+                                     *([base] if base else [])])
+                for alias in child.names:
+                    if base == "fest" and alias.name in lazy:
+                        add(lazy[alias.name], child.lineno, in_function)
+                    elif base.startswith("importlib") and base != "importlib.metadata":
+                        add("importlib", child.lineno, in_function)
+                    else:
+                        add(f"{base}.{alias.name}", child.lineno, in_function)
+            elif isinstance(child, ast.Call) and isinstance(child.func, ast.Name) \
+                    and child.func.id == "__import__":
+                add("importlib", child.lineno, in_function)
             visit(child, inner)
 
     visit(tree, False)
@@ -123,12 +158,29 @@ def test_no_function_level_import_of_fest_and_no_importlib_dodge() -> None:
     for name, path in modules.items():
         for target, line, in_function in _imports(path, modules):
             where = f"{path.relative_to(FEST.parent)}:{line}"
-            if target in ("importlib", "importlib.import_module") \
-                    and name not in IMPORTLIB_ALLOWED:
+            if target == "importlib" and name not in IMPORTLIB_ALLOWED:
                 hidden.append(f"{where} uses importlib")
             elif in_function and target.split(".")[0] == "fest":
                 hidden.append(f"{where} imports {target} inside a function")
     assert hidden == [], "\n".join(hidden)
+
+
+@pytest.mark.parametrize(("source", "expected"), [
+    ("from ..experiments import runs\n", "fest.experiments.runs"),      # relative, upward
+    ("from . import mdp\n", "fest.models.mdp"),                         # relative, same layer
+    ("from fest import sweep\n", "fest.experiments.runs"),              # a lazy public name
+    ("from fest import dp\n", "fest.models.dp"),                        # a lazy module alias
+    ("__import__('fest.teaching.figures')\n", "importlib"),             # dodges
+    ("import importlib.util\n", "importlib"),
+    ("from importlib import import_module\n", "importlib"),
+    ("import importlib.metadata\n", "importlib.metadata"),              # versions: allowed
+])
+def test_the_import_reader_sees_through_dodges(source: str, expected: str,
+                                                tmp_path: Path) -> None:
+    probe = tmp_path / "probe.py"
+    probe.write_text(source, encoding="utf-8")
+    found = _imports(probe, _modules(), name="fest.models.probe")
+    assert [target for target, _, _ in found] == [expected]
 
 
 @pytest.mark.parametrize(("importer", "imported", "allowed"), [

@@ -25,6 +25,7 @@ from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
+from fest.checks import check_output
 from fest.commands.base import count
 from fest.experiments.benchmarks import FIGURES, TITLES, run_bench
 from fest.experiments.benchmarks_base import DECAY_CHOICES, Config
@@ -212,9 +213,17 @@ def main(args: argparse.Namespace) -> int:
     -------
     int
         0, or 1 when a figure failed (its line says why; the others were measured).
+
+    Raises
+    ------
+    fest.errors.UsageError
+        If the output file's folder does not exist or is not writable (before any work).
     """
     make = Config.quick if args.quick else Config
     out = COMMITTED_OUT if args.update_committed else args.out
+    for path in (out, args.profile_out):  # before any measurement
+        if path is not None:
+            check_output(path)
     results = run_and_print(make(repeats=args.repeats, seed=args.seed, decay=args.decay),
                             out=out, profile_out=args.profile_out, only=args.only)
     return 1 if results["failures"] else 0

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from fest.checks import check_folder
 from fest.commands.base import count
 from fest.errors import InvalidNotebookError, UsageError
 from fest.teaching import classroom
@@ -20,7 +21,19 @@ def add_export_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def export_main(args: argparse.Namespace) -> int:
-    """Write the student copies; print each file written."""
+    """Write the student copies; print each file written.
+
+    Raises
+    ------
+    UsageError
+        If the source is not a notebook nor a folder holding one, or the output folder
+        cannot be made (checked before anything is written).
+    """
+    try:
+        classroom.notebook_paths(args.source)
+    except InvalidNotebookError as error:
+        raise UsageError(str(error)) from error
+    check_folder(args.out, "output folder")
     for path in classroom.export(args.source, args.out):
         print(f"wrote {path}")
     return 0

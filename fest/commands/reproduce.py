@@ -20,6 +20,7 @@ from pathlib import Path
 import pandas as pd
 
 import fest.domains
+from fest.checks import check_folder
 from fest.commands.base import count
 from fest.errors import InvalidSettingsError, UsageError
 from fest.experiments.claims import (
@@ -211,7 +212,7 @@ def _check_from_results(args: argparse.Namespace, results_dir: Path) -> None:
     """With ``--from-results``, the saved results must exist before any work starts."""
     if not args.from_results:
         return
-    if not results_dir.is_dir():
+    if not results_dir.exists():
         raise UsageError(f"--from-results: the results folder {str(results_dir)!r} does not "
                          "exist; run `fest reproduce` without --from-results first, or give "
                          "--out DIR")
@@ -273,6 +274,9 @@ def main(args: argparse.Namespace) -> int:
         check_separate(size, [results_dir, figures_dir])
     except InvalidSettingsError as error:
         raise UsageError(str(error)) from error
+    check_folder(results_dir, "results folder")
+    check_folder(figures_dir, "figures folder")
+    check_folder(paths["claims"].parent, "claims folder")
     _check_from_results(args, results_dir)
     _announce(plan, args, results_dir, figures_dir, paths["claims"])
     _value_iteration_summary(args.domains, results_dir)

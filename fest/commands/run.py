@@ -10,12 +10,12 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from fest.checks import check_output
 from fest.commands.base import count
 from fest.domains import DOMAINS
 from fest.experiments.runs import run
 from fest.learning.agents import METHODS
 from fest.settings import READINGS
-from fest.teaching.drawings import check_output
 
 __all__ = ["DEFAULT_READING", "RUN_SUMMARY", "add_arguments", "main"]
 

@@ -123,7 +123,7 @@ class FactoredEnv:
                 raise InvalidStateError(
                     f"cannot start in the terminal state {state} ({self.fmdp.describe(state)})")
         else:
-            state = self._draw_start(self.np_random)
+            state = self.draw_start(self.np_random)
         self._state = state
         self._done = False
         return state, {}
@@ -152,13 +152,13 @@ class FactoredEnv:
                 "call reset()")
         if action.__class__ is not int or not 0 <= action < self._n_actions:
             action = self.fmdp.check_action(action)
-        nxt, reward, done = self._advance(state, action, self.np_random)
+        nxt, reward, done = self.advance(state, action, self.np_random)
         self._state = nxt
         self._done = done
         return nxt, reward, done, False, {}
 
-    def _draw_start(self, rng: np.random.Generator) -> Obs:
-        # one start state from fmdp.initial; no random number is used when there is one
+    def draw_start(self, rng: np.random.Generator) -> Obs:
+        """One start state drawn from ``fmdp.initial`` (no random number when there is one)."""
         if self._initial_states is None:
             initial = self.fmdp.initial
             self._initial_states = [s for s, _ in initial]
@@ -168,16 +168,16 @@ class FactoredEnv:
             return self._initial_states[0]
         return self._initial_states[bisect_right(self._initial_cum, rng.random())]
 
-    def _advance(self, state: Obs, action: int,
-                 rng: np.random.Generator) -> tuple[Obs, float, bool]:
-        # (next state, reward, terminated) of a checked state and action: the model's trees
+    def advance(self, state: Obs, action: int,
+                rng: np.random.Generator) -> tuple[Obs, float, bool]:
+        """(next state, reward, terminated) of a checked state and action, by the model's trees.
+
+        The step of :meth:`step` without its checks and bookkeeping: a wrapper domain (such
+        as distractors) calls it on its base domain.
+        """
         fmdp = self.fmdp
-        nxt = fmdp._sample(state, action, rng)
-        reward = fmdp._reward(state, action, nxt)
-        done = fmdp._terminal_memo.get(nxt)
-        if done is None:
-            done = fmdp.is_terminal(nxt)
-        return nxt, reward, done
+        nxt = fmdp.sample(state, action, rng, check=False)
+        return nxt, fmdp.reward(state, action, nxt, check=False), fmdp.is_terminal(nxt)
 
     @property
     def state(self) -> Obs | None:

@@ -179,14 +179,16 @@ class DistractorsEnv(FactoredEnv):
         return [(s + bits, p * q) for s, p in starts
                 for bits in itertools.product((0, 1), repeat=self.k)]
 
-    def _draw_start(self, rng: np.random.Generator) -> Obs:
-        base = self.base_env._draw_start(rng)
+    def draw_start(self, rng: np.random.Generator) -> Obs:
+        """The base domain's start state, then k uniformly random bits."""
+        base = self.base_env.draw_start(rng)
         return base + tuple(rng.integers(0, 2, size=self.k).tolist())
 
-    def _advance(self, state: Obs, action: int,
-                 rng: np.random.Generator) -> tuple[Obs, float, bool]:
+    def advance(self, state: Obs, action: int,
+                rng: np.random.Generator) -> tuple[Obs, float, bool]:
+        """The base domain's step on the base part; each bit flips with probability ``flip``."""
         n = self._n_base
-        nxt, reward, done = self.base_env._advance(state[:n], action, rng)
+        nxt, reward, done = self.base_env.advance(state[:n], action, rng)
         flipped = np.flatnonzero(rng.random(self.k) < self.flip).tolist()
         if not flipped:  # the usual case at small flip: the bits are copied as they are
             return nxt + state[n:], reward, done

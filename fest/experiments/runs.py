@@ -30,6 +30,7 @@ import numpy as np
 import pandas as pd
 from tqdm.auto import tqdm
 
+from fest.checks import check_int
 from fest.errors import InvalidSettingsError, ResultsError
 from fest.experiments.results import (
     COLUMNS,
@@ -65,12 +66,6 @@ _LABEL = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]*")
 
 class ResultsFileWarning(UserWarning):
     """A results file was corrupt or truncated and its run is computed again."""
-
-
-def _count(name: str, value: object, minimum: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise InvalidSettingsError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
 
 
 def _settings(settings: Settings | None) -> Settings:
@@ -148,9 +143,9 @@ def run_one(domain: EnvSpec, method: str, run: int, episodes: int, seed: int,
     (2, True)
     """
     check_method(method)
-    run = _count("run", run, 0)
-    episodes = _count("episodes", episodes, 1)
-    seed = _count("seed", seed, 0)
+    run = check_int("run", run, minimum=0)
+    episodes = check_int("episodes", episodes, minimum=1)
+    seed = check_int("seed", seed, minimum=0)
     settings = _settings(settings)
     env = make_env(domain, domain_options)
     env_seq, agent_seq = run_seed_sequence(seed, _domain_name(env), method, run).spawn(2)
@@ -224,9 +219,9 @@ def run(domain: EnvSpec, method: str, runs: int, episodes: int, seed: int,
     check_method(method)
     if isinstance(domain, str):
         make_env(domain, domain_options)  # fail fast on an unknown name or option
-    runs = _count("runs", runs, 1)
+    runs = check_int("runs", runs, minimum=1)
     tables, learners = [], []
-    episodes = _count("episodes", episodes, 1)
+    episodes = check_int("episodes", episodes, minimum=1)
     name = getattr(domain, "__name__", domain)
     with _progress(None, progress, total=runs * episodes, unit="episode",
                    desc=f"{method} on {name}") as bar:
@@ -288,9 +283,9 @@ class Job:
 
     def __post_init__(self) -> None:
         check_method(self.method)
-        _count("runs", self.runs, 1)
-        _count("episodes", self.episodes, 1)
-        _count("seed", self.seed, 0)
+        check_int("runs", self.runs, minimum=1)
+        check_int("episodes", self.episodes, minimum=1)
+        check_int("seed", self.seed, minimum=0)
         _settings(self.settings)
         if not (isinstance(self.domain, str) or callable(self.domain)):
             raise InvalidSettingsError(
@@ -452,7 +447,7 @@ def sweep(jobs: Iterable[Job | Mapping[str, Any]], executor: Executor | None = N
         raise InvalidSettingsError(
             f"on_code_change must be 'error', 'redo' or 'keep', got {on_code_change!r}")
     if workers is not None:
-        _count("workers", workers, 1)
+        check_int("workers", workers, minimum=1)
     jobs = [j if isinstance(j, Job) else Job(**j) for j in jobs]
     records = [job.record(_domain_name(make_env(job.domain, job.domain_options)))
                for job in jobs]

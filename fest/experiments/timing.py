@@ -27,7 +27,7 @@ from fest.errors import InvalidSettingsError
 __all__ = ["MIN_REPEATS", "Comparison", "compare", "deep_sizeof", "interleaved", "machine_info",
            "paired_ratio"]
 
-#: The issue asks for the median of at least this many interleaved repetitions.
+#: Ratios are the median of at least this many interleaved repetitions (docs/ambiguities.md#bench).
 MIN_REPEATS = 5
 
 

@@ -33,7 +33,7 @@ from fest.errors import (
     UnknownNameError,
 )
 from fest.models.mdp import MDP
-from fest.models.tree import DISTRIBUTION_TOLERANCE, Tree, Variable, _path_text
+from fest.models.tree import DISTRIBUTION_TOLERANCE, Tree, Variable, path_text
 
 __all__ = [
     "DISTRIBUTION_TOLERANCE",
@@ -196,7 +196,7 @@ class FactoredMDP:
             self._check_tree_variables(tree, f"the reward tree of {action!r}")
             for path, data in tree.leaves():
                 if not is_real(data) or not math.isfinite(data):
-                    raise InvalidModelError(f"reward tree of {action!r} at {_path_text(path)}: "
+                    raise InvalidModelError(f"reward tree of {action!r} at {path_text(path)}: "
                                             f"leaf {data!r} is not a finite number")
         if isinstance(terminal, Tree):
             self._check_tree_variables(terminal, "the terminal tree")
@@ -365,7 +365,15 @@ class FactoredMDP:
             memo[k] = entry
         return entry
 
-    def _sample(self, obs: Obs, a: int, rng: np.random.Generator) -> Obs:
+    def sample(self, obs: Sequence[int], a: int, rng: np.random.Generator,
+               check: bool = True) -> Obs:
+        """Draw a next state: each variable from its own CPT leaf (no synchronic arcs).
+
+        ``check=False`` skips validating ``obs`` and ``a``, for callers (an environment's
+        ``step``) that have checked them already.
+        """
+        if check:
+            obs, a = self.check_state(obs), self.check_action(a)
         out = []
         for cpt in self._cpt[a]:
             entry = cpt[1].get(cpt[0](obs))
@@ -377,7 +385,15 @@ class FactoredMDP:
                 out.append(entry[0][bisect_right(entry[2], rng.random())])
         return tuple(out)
 
-    def _reward(self, obs: Obs, a: int, next_obs: Obs) -> float:
+    def reward(self, obs: Sequence[int], a: int, next_obs: Sequence[int],
+               check: bool = True) -> float:
+        """R^a_{ss'}: the reward tree of ``a`` evaluated on ``obs`` and ``next_obs``.
+
+        ``check=False`` skips validating the states and the action (already checked).
+        """
+        if check:
+            obs, a = self.check_state(obs), self.check_action(a)
+            next_obs = self.check_state(next_obs)
         key, memo, tree = self._reward_key[a]
         both = obs + next_obs
         k = key(both)
@@ -416,15 +432,6 @@ class FactoredMDP:
         for combo in itertools.product(*factors):
             out.append((tuple(v for v, _ in combo), math.prod(p for _, p in combo)))
         return out
-
-    def sample(self, obs: Sequence[int], a: int, rng: np.random.Generator) -> Obs:
-        """Draw a next state: each variable from its own CPT leaf (no synchronic arcs)."""
-        return self._sample(self.check_state(obs), self.check_action(a), rng)
-
-    def reward(self, obs: Sequence[int], a: int, next_obs: Sequence[int]) -> float:
-        """R^a_{ss'}: the reward tree of ``a`` evaluated on ``obs`` and ``next_obs``."""
-        return self._reward(self.check_state(obs), self.check_action(a),
-                            self.check_state(next_obs))
 
     def valid_states(self, max_states: int = MAX_STATES) -> tuple[Obs, ...]:
         """All valid states in ravel order (``np.ravel_multi_index`` order), invalid skipped.
@@ -496,7 +503,7 @@ class FactoredMDP:
                             f"{self.describe(s)} under {self.actions[a]!r} reaches the invalid "
                             f"state {self.describe(s2)}")
                     P[a, i, j] += p
-                    R[a, i, j] = self._reward(s, a, s2)
+                    R[a, i, j] = self.reward(s, a, s2, check=False)
         terminal = np.array([self.is_terminal(s) for s in states], dtype=bool)
         return MDP(P, R, self.gamma, terminal=terminal,
                    states=[self.describe(s) for s in states], actions=list(self.actions))

@@ -314,7 +314,7 @@ class Tree:
             the leaf's path.
         """
         for path, data in self.leaves():
-            where = f"CPT of {target.name!r} at {_path_text(path)}"
+            where = f"CPT of {target.name!r} at {path_text(path)}"
             if not isinstance(data, Mapping):
                 raise InvalidModelError(f"{where}: leaf {data!r} is not a {{label: prob}} mapping")
             for label, p in data.items():
@@ -394,7 +394,7 @@ def _check_time(time: str) -> None:
         raise InvalidModelError(f"a tree node tests time 't' or 't+1', got {time!r}")
 
 
-def _path_text(path: tuple) -> str:
+def path_text(path: tuple) -> str:
     return "root" if not path else ", ".join(f"{n}={v!r}" for n, v in path)
 
 

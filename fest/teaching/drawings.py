@@ -7,7 +7,6 @@ or an SVG (text kept as text).
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -15,40 +14,16 @@ from typing import Any
 
 import matplotlib.pyplot as plt
 
+from fest.checks import check_output
 from fest.domains import DOMAINS, make
 from fest.errors import UsageError
 from fest.models.dp import value_iteration
 from fest.teaching import plotting
 
-__all__ = ["DRAWINGS", "ENUMERABLE", "FIGURE_FORMATS", "Drawing", "check_output", "draw"]
+__all__ = ["DRAWINGS", "ENUMERABLE", "FIGURE_FORMATS", "Drawing", "draw"]
 
 #: Domains small enough to enumerate with default options.
 ENUMERABLE = tuple(name for name in DOMAINS if name != "distractors")
-
-
-def check_output(out: Path, suffixes: Sequence[str]) -> None:
-    """Refuse an output file that cannot be written, before any work is done.
-
-    Raises
-    ------
-    UsageError
-        If ``out`` does not end in one of ``suffixes``, its folder does not exist, or the
-        folder (or an existing ``out``) is not writable.
-
-    Examples
-    --------
-    >>> check_output(Path("/nonexistent/m.png"), (".png",))
-    Traceback (most recent call last):
-    ...
-    fest.errors.UsageError: cannot write '/nonexistent/m.png': the folder '/nonexistent' does not exist
-    """  # noqa: E501
-    if out.suffix.lower() not in suffixes:
-        raise UsageError(f"{str(out)!r} does not end in {' or '.join(suffixes)}")
-    folder = out.parent
-    if not folder.is_dir():
-        raise UsageError(f"cannot write {str(out)!r}: the folder {str(folder)!r} does not exist")
-    if not os.access(folder, os.W_OK) or (out.exists() and not os.access(out, os.W_OK)):
-        raise UsageError(f"cannot write {str(out)!r}: permission denied")
 
 
 @dataclass(frozen=True)
