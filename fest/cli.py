@@ -142,9 +142,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except UsageError as error:
         print(f"fest {args.command}: error: {error}", file=sys.stderr)
         return 2
-    except FestError as error:
-        print(f"fest {args.command}: error: {error}", file=sys.stderr)
-        return 1
-    except OSError as error:  # a file system error no check foresaw: one line, no traceback
+    except (FestError, OSError) as error:  # OSError: a file error no check foresaw
         print(f"fest {args.command}: error: {error}", file=sys.stderr)
         return 1

@@ -12,7 +12,7 @@ import numpy as np
 from fest.checks import check_int, is_real
 from fest.errors import InvalidSettingsError
 
-__all__ = ["DECAY_SCHEDULES", "READINGS", "Settings"]
+__all__ = ["DECAY_SCHEDULES", "READINGS", "Settings", "check_settings"]
 
 #: When psi/xi are decayed: once per tree update, as Alg. 5 reads ("episode"), or after every
 #: added probable history ("history"); see docs/ambiguities.md#decay-frequency.
@@ -114,6 +114,23 @@ class Settings:
     def to_dict(self) -> dict[str, Any]:
         """The settings as a plain dict (for results files and JSON)."""
         return dataclasses.asdict(self)
+
+
+def check_settings(value: object) -> Settings:
+    """``value`` if it is a :class:`Settings`, else InvalidSettingsError (the public entry check).
+
+    Examples
+    --------
+    >>> check_settings(Settings()).gamma
+    0.9
+    >>> check_settings({"gamma": 0.9})
+    Traceback (most recent call last):
+    ...
+    fest.errors.InvalidSettingsError: settings must be a fest.Settings, got {'gamma': 0.9}
+    """
+    if not isinstance(value, Settings):
+        raise InvalidSettingsError(f"settings must be a fest.Settings, got {value!r}")
+    return value
 
 
 def _check_range(name: str, value: float, low: float, high: float, low_open: bool = False) -> None:

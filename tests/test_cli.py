@@ -154,7 +154,7 @@ def test_reproduce_default_folder(flags: list[str], folder: str, tmp_path: Path,
 
 def test_fest_error_exits_1_with_its_message(monkeypatch: pytest.MonkeyPatch,
                                              capsys: pytest.CaptureFixture[str]) -> None:
-    def too_large(env: object) -> dict:
+    def too_large(env: object, theta: float) -> dict:
         raise fest.errors.StateSpaceTooLargeError(f"{env.name}: 10**9 states, limit 10**6")
 
     monkeypatch.setattr("fest.commands.reproduce.solve_domain", too_large)

@@ -51,8 +51,10 @@ from fest.settings import READINGS
 from fest.teaching.figures import write_figures
 from fest.teaching.summary import write_summary
 
-__all__ = ["VERDICT_MEANINGS", "add_arguments", "main", "reproduce"]
+__all__ = ["THETA", "VERDICT_MEANINGS", "add_arguments", "main", "reproduce"]
 
+#: Stopping threshold of the value-iteration summary (also shown on its figure).
+THETA = 1e-8
 #: What each verdict word of the claims table means (printed with the summary).
 VERDICT_MEANINGS = {
     "holds": "every case of the claim's rule holds",
@@ -66,12 +68,12 @@ def _value_iteration_summary(domains: Sequence[str], out: Path) -> None:
     """Each domain's optimal start-state value (the first part of ``fest reproduce``)."""
     rows = []
     for name in domains:
-        row = solve_domain(fest.domains.make(name))
+        row = solve_domain(fest.domains.make(name), THETA)
         rows.append(row)
         print(f"{name:>10}: V*(start) = {row['start_value']:.6g}  states = {row['states']}"
               f"  VI iterations = {row['iterations']}"
               f"  wall time = {row['build_seconds'] + row['solve_seconds']:.2f} s", flush=True)
-    for path in write_summary(pd.DataFrame(rows), out):
+    for path in write_summary(pd.DataFrame(rows), out, THETA):
         print(f"wrote {path}")
 
 

@@ -27,6 +27,7 @@ from fest.errors import UnknownNameError
 
 __all__ = [
     "DOMAINS",
+    "ENUMERABLE",
     "CoffeeEnv",
     "DistractorsEnv",
     "ExampleEnv",
@@ -40,6 +41,8 @@ __all__ = [
 
 #: name -> environment class; ``make`` passes the options to the class.
 DOMAINS: dict[str, type[FactoredEnv]] = {**BASES, "distractors": DistractorsEnv}
+#: The domains small enough to enumerate (``to_mdp``) with their default options.
+ENUMERABLE = tuple(BASES)
 
 
 def make(name: str, **options: Any) -> FactoredEnv:

@@ -24,7 +24,7 @@ from typing import Any
 import pandas as pd
 
 from fest.checks import check_int
-from fest.domains import DOMAINS
+from fest.domains import ENUMERABLE
 from fest.errors import InvalidSettingsError, ResultsError
 from fest.experiments.runs import Job, sweep
 from fest.settings import READINGS, Settings
@@ -34,7 +34,6 @@ __all__ = [
     "CHAPTER4_DOMAINS",
     "META_FILE",
     "NOTEBOOK_RESULTS",
-    "NOT_ENUMERABLE",
     "PLANS",
     "REPRODUCE_DOMAINS",
     "RESULTS_FILE",
@@ -48,10 +47,8 @@ __all__ = [
     "save_results",
 ]
 
-#: Domains whose state space is too large to enumerate with default options.
-NOT_ENUMERABLE = ("distractors",)
-#: Domains that ``fest reproduce`` solves by value iteration, in ``fest.DOMAINS`` order.
-REPRODUCE_DOMAINS = tuple(name for name in DOMAINS if name not in NOT_ENUMERABLE)
+#: Domains that ``fest reproduce`` solves by value iteration: every enumerable one.
+REPRODUCE_DOMAINS = ENUMERABLE
 #: The domains of Chapter 4; taxi-loc is only for Fig. 4.21 (HEXQ).
 CHAPTER4_DOMAINS = ("coffee", "taxi", "room", "taxi-loc")
 

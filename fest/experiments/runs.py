@@ -44,7 +44,7 @@ from fest.experiments.results import (
     write_run,
 )
 from fest.learning.agents import EnvSpec, Learner, check_method, make_env, make_learner
-from fest.settings import READINGS, Settings
+from fest.settings import READINGS, Settings, check_settings
 
 __all__ = [
     "COLUMNS",
@@ -69,10 +69,7 @@ class ResultsFileWarning(UserWarning):
 
 
 def _settings(settings: Settings | None) -> Settings:
-    settings = Settings() if settings is None else settings
-    if not isinstance(settings, Settings):
-        raise InvalidSettingsError(f"settings must be a fest.Settings, got {settings!r}")
-    return settings
+    return check_settings(Settings() if settings is None else settings)
 
 
 def _progress(iterable: Iterable[Any] | None, progress: bool, **options: Any) -> tqdm:

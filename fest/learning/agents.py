@@ -20,7 +20,7 @@ from fest.learning.episode import EpisodeResult
 from fest.learning.hexq import HEXQ
 from fest.learning.policies import factored_epsilon_greedy
 from fest.learning.qlearning import QLearning
-from fest.settings import Settings
+from fest.settings import Settings, check_settings
 from fest.structures.est import Cursor, ExtendedSequenceTree, SequenceStructure, update_tree
 from fest.structures.factored_est import FactoredEST
 from fest.structures.history import History
@@ -105,8 +105,7 @@ class Learner:
 
     def __init__(self, env: Any, settings: Settings, structure: SequenceStructure | None,
                  rng: np.random.Generator) -> None:
-        if not isinstance(settings, Settings):
-            raise InvalidSettingsError(f"settings must be a fest.Settings, got {settings!r}")
+        check_settings(settings)
         if not isinstance(rng, np.random.Generator):
             raise InvalidSettingsError(f"rng must be a numpy.random.Generator, got {rng!r}")
         self.env = env

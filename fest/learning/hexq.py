@@ -46,7 +46,7 @@ from fest.checks import check_int, is_int, is_real
 from fest.errors import InvalidModelError, InvalidSettingsError
 from fest.learning.episode import EpisodeResult
 from fest.learning.policies import factored_epsilon_greedy
-from fest.settings import Settings
+from fest.settings import Settings, check_settings
 
 __all__ = ["HEXQ", "Exit", "HEXQError", "Level", "Transition", "explore", "variable_order"]
 
@@ -394,9 +394,7 @@ class HEXQ:
                  rng: np.random.Generator | int | None = None, exploration_steps: int = 10_000,
                  random_starts: bool = False, exit_reward: float = 1.0,
                  count_exploration: bool = False) -> None:
-        settings = Settings() if settings is None else settings
-        if not isinstance(settings, Settings):
-            raise InvalidSettingsError(f"settings must be a fest.Settings, got {settings!r}")
+        settings = check_settings(Settings() if settings is None else settings)
         exploration_steps = check_int("exploration_steps", exploration_steps, minimum=1)
         if not is_real(exit_reward) or not math.isfinite(exit_reward):
             raise InvalidSettingsError(f"exit_reward must be a finite number, got {exit_reward!r}")

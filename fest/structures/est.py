@@ -21,10 +21,10 @@ from collections.abc import Iterator, Sequence
 import networkx as nx
 
 from fest.errors import InvalidActionError, InvalidModelError
-from fest.settings import Settings
+from fest.settings import Settings, check_settings
 from fest.structures.decay import DECAYS, DecayedValue, LazyDecay, RawSlots, Saved, restore
 from fest.structures.history import History, check_history, probable_histories
-from fest.structures.sequence import Node, SequenceBase, SequenceStructure, check_settings
+from fest.structures.sequence import Node, SequenceBase, SequenceStructure
 
 __all__ = ["DECAYS", "Cursor", "ESTNode", "ExtendedSequenceTree", "SequenceStructure",
            "update_tree"]

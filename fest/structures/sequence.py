@@ -13,21 +13,14 @@ from collections.abc import Callable, Mapping
 from typing import Any, Generic, Protocol, TypeVar
 
 from fest.errors import InvalidModelError, InvalidSettingsError
-from fest.settings import Settings
+from fest.settings import Settings, check_settings
 from fest.structures.decay import DECAYS, DecayedValue, LazyDecay, RawSlots
 from fest.structures.history import History
 
-__all__ = ["Edge", "LazyEdge", "Node", "SequenceBase", "SequenceStructure", "check_settings"]
+__all__ = ["Edge", "LazyEdge", "Node", "SequenceBase", "SequenceStructure"]
 
 State = tuple[int, ...]
 C = TypeVar("C", bound="Node[Any]")
-
-
-def check_settings(value: object) -> Settings:
-    """``value`` if it is a :class:`~fest.settings.Settings`, else InvalidSettingsError."""
-    if not isinstance(value, Settings):
-        raise InvalidSettingsError(f"settings must be a fest.Settings, got {value!r}")
-    return value
 
 
 class SequenceStructure(Protocol):

@@ -15,15 +15,13 @@ from typing import Any
 import matplotlib.pyplot as plt
 
 from fest.checks import check_output
-from fest.domains import DOMAINS, make
+from fest.domains import ENUMERABLE, make
 from fest.errors import UsageError
 from fest.models.dp import value_iteration
 from fest.teaching import plotting
 
-__all__ = ["DRAWINGS", "ENUMERABLE", "FIGURE_FORMATS", "Drawing", "draw"]
+__all__ = ["DRAWINGS", "FIGURE_FORMATS", "Drawing", "draw"]
 
-#: Domains small enough to enumerate with default options.
-ENUMERABLE = tuple(name for name in DOMAINS if name != "distractors")
 
 
 @dataclass(frozen=True)

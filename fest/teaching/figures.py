@@ -34,7 +34,7 @@ from fest.errors import InvalidSettingsError, UnknownNameError
 from fest.experiments.stats import bootstrap_band, episode_matrix, moving_average
 from fest.learning.agents import METHOD_LABELS
 
-__all__ = ["BAND_LABEL", "FIGURES", "METHOD_LABELS", "FigureSpec", "draw_figure",
+__all__ = ["BAND_LABEL", "FIGURES", "FigureSpec", "draw_figure",
            "figures_with_results", "write_figures"]
 
 #: How the band is described on every figure.

@@ -31,7 +31,7 @@ def markdown_table(table: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
-def write_summary(table: pd.DataFrame, out: Path, theta: float = 1e-8) -> list[Path]:
+def write_summary(table: pd.DataFrame, out: Path, theta: float) -> list[Path]:
     """Write ``summary.csv``, ``summary.md`` and ``start_values.png`` into ``out`` (created).
 
     ``table`` has one row per domain (:func:`fest.models.dp.solve_domain`); ``theta`` is the
