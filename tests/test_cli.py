@@ -259,7 +259,9 @@ def _svg_texts(path: Path) -> list[str]:
 @pytest.mark.parametrize("argv", [["mdp", "example"], ["values", "room"],
                                   ["dbn", "coffee", "DeliverCoffee"],
                                   ["cpt", "coffee", "DeliverCoffee", "HOC"],
-                                  ["reward", "coffee", "DeliverCoffee"]])
+                                  ["reward", "coffee", "DeliverCoffee"],
+                                  ["vtree", "coffee"], ["vtree", "example"],
+                                  ["ptree", "coffee"], ["ptree", "example"]])
 def test_draw_writes_a_png(argv: list[str], tmp_path: Path,
                            capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "figure.png"
@@ -297,6 +299,25 @@ def test_draw_values_svg_marks_the_goal(tmp_path: Path) -> None:
     assert "V(s)" in shown
 
 
+def test_draw_value_and_policy_trees_show_the_solution(tmp_path: Path) -> None:
+    """The leaves drawn are those of structured value iteration: V* to 4 digits, action sets."""
+    env = fest.make("coffee")
+    sol = fest.structured_value_iteration(env.fmdp, theta=1e-8)
+    shown = {}
+    for kind in ("vtree", "ptree"):
+        out = tmp_path / f"{kind}.svg"
+        assert main(["draw", kind, "coffee", str(out)]) == 0
+        shown[kind] = _svg_texts(out)
+    values = sorted(f"{data:.4g}" for _, data in sol.value.leaves())
+    assert sorted(t for t in shown["vtree"] if t[0].isdigit() and " " not in t) == values
+    assert f"{sol.sizes()['value'][0]} nodes, {sol.sizes()['value'][1]} leaves" in shown["vtree"]
+    # one text per action of a leaf: the tie of the rainy start shows both of its actions
+    names = [t for t in shown["ptree"] if t in env.actions]
+    assert len(names) == sum(len(data) for _, data in sol.policy.leaves())
+    assert {"Move", "GetUmbrella", "BuyCoffee", "DeliverCoffee"} <= set(names)
+    assert "none" in shown["ptree"]        # the terminal states
+
+
 @pytest.mark.parametrize(("argv", "named"), [
     (["nosuch", "example"], "'nosuch'"),                       # kind
     (["mdp", "nosuch"], "'nosuch'"),                           # domain
@@ -311,6 +332,8 @@ def test_draw_bad_choice_prints_usage(argv: list[str], named: str, tmp_path: Pat
 
 @pytest.mark.parametrize(("argv", "named"), [
     (["values", "taxi"], "'taxi'"),                            # a domain the kind cannot draw
+    (["vtree", "taxi"], "it draws coffee, example"),           # a tree too big to read
+    (["ptree", "room"], "'room'"),
     (["dbn", "coffee", "Fly"], "'Fly'"),                       # action
     (["dbn", "coffee"], "ACTION"),                             # missing argument
     (["mdp", "example", "extra"], "['extra']"),                # one too many

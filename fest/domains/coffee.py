@@ -98,9 +98,10 @@ class CoffeeEnv(FactoredEnv):
         reward = Tree.from_function(
             [HOC, W], lambda s: (0.9 if s["W"] else 1.0) if s["HOC"] else 0.0, time="t+1")
         start = [((0, 0, 0, 0, 0, 0), 1.0 - rain_p), ((0, 0, 0, 0, 0, 1), rain_p)]
+        done = Tree.from_function([HOC], lambda s: s["HOC"])   # the owner has coffee
         fmdp = FactoredMDP(variables, ["Move", "GetUmbrella", "DeliverCoffee", "BuyCoffee"],
                            [move, get_umbrella, deliver, buy], reward, gamma,
-                           terminal=lambda obs: obs[0] == 1, initial=start)
+                           terminal=done, initial=start)
         super().__init__(fmdp, "coffee", {"move_success": move_success,
                                           "deliver_success": deliver_success,
                                           "rain_probability": rain_probability,

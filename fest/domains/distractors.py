@@ -158,7 +158,7 @@ class DistractorsEnv(FactoredEnv):
         fmdp = FactoredMDP(
             [*bm.variables, *extra], bm.actions, dbns, dict(zip(bm.actions, bm.rewards,
                                                                 strict=True)),
-            bm.gamma, terminal=lambda obs: bm.is_terminal(obs[:n]),
+            bm.gamma, terminal=bm.terminal_tree,   # the base part decides
             initial=self._initial_pairs, valid=lambda obs: bm.is_valid(obs[:n]))
         super().__init__(fmdp, "distractors", {"base": base, "k": self.k, "flip": flip,
                                                "base_options": dict(base_options or {})})

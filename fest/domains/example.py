@@ -67,6 +67,7 @@ class ExampleEnv(FactoredEnv):
             [s], lambda v, a=a: TRANSITIONS.get(v["s"], {}).get(a, {"s4": 1.0}))})
             for a in actions]
         reward = Tree.from_function([s], lambda v: 1.0 if v["s"] == "s4" else 0.0, time="t+1")
-        fmdp = FactoredMDP([s], actions, dbns, reward, gamma,
-                           terminal=lambda obs: obs[0] == 3, initial=[((0,), 1.0)])
+        done = Tree.from_function([s], lambda v: v["s"] == "s4")
+        fmdp = FactoredMDP([s], actions, dbns, reward, gamma, terminal=done,
+                           initial=[((0,), 1.0)])
         super().__init__(fmdp, "example", {"gamma": gamma})

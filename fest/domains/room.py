@@ -104,8 +104,8 @@ class RoomEnv(FactoredEnv):
         reward = Tree.from_function(
             [x, y], lambda s: goal_r if (s["x"], s["y"]) == (SIZE, SIZE) else step_r,
             time="t+1")
-        fmdp = FactoredMDP([x, y], list(MOVES), dbns, reward, gamma,
-                           terminal=lambda obs: obs == (SIZE - 1, SIZE - 1),
+        done = Tree.from_function([x, y], lambda s: (s["x"], s["y"]) == (SIZE, SIZE))
+        fmdp = FactoredMDP([x, y], list(MOVES), dbns, reward, gamma, terminal=done,
                            initial=[((0, 0), 1.0)],
                            valid=lambda obs: self.is_open(obs[0] + 1, obs[1] + 1))
         super().__init__(fmdp, "room", {"door": door, "wall": wall, "success": success,

@@ -239,9 +239,10 @@ def _taxi_model(position: list[Variable], cell_of: Callable[[dict], tuple[int, i
 
     start_obs = (Dest.index(passenger), Pass.index(passenger),
                  *(v.index(labels_of(start)[v.name]) for v in position))
-    return FactoredMDP(variables, list(ACTIONS), dbns, rewards, gamma,
-                       terminal=lambda obs: obs[1] == d, initial=[(start_obs, 1.0)],
-                       valid=valid)
+    done = Tree.from_function([Pass], lambda s: s["Pass"] == destination)   # delivered
+    fmdp = FactoredMDP(variables, list(ACTIONS), dbns, rewards, gamma, terminal=done,
+                       initial=[(start_obs, 1.0)], valid=valid)
+    return fmdp
 
 
 class TaxiEnv(FactoredEnv):

@@ -121,7 +121,9 @@ class FactoredMDP:
     gamma : float
         Discount factor in [0, 1].
     terminal : callable obs -> bool, or Tree with bool leaves
-        Terminal (goal) states: an episode ends on entering one.
+        Terminal (goal) states: an episode ends on entering one. Given as a tree, it is kept
+        as :attr:`terminal_tree`, which structured dynamic programming
+        (:mod:`fest.models.sdp`) needs; a callable leaves ``terminal_tree`` None.
     initial : sequence of (obs, probability), or callable () -> such a sequence
         The start distribution over valid, non-terminal states. A callable is called (and
         its result checked) on the first read of :attr:`initial`: a model whose start
@@ -198,6 +200,7 @@ class FactoredMDP:
                 if not is_real(data) or not math.isfinite(data):
                     raise InvalidModelError(f"reward tree of {action!r} at {path_text(path)}: "
                                             f"leaf {data!r} is not a finite number")
+        self.terminal_tree = terminal if isinstance(terminal, Tree) else None
         if isinstance(terminal, Tree):
             self._check_tree_variables(terminal, "the terminal tree")
             tree = terminal

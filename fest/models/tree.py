@@ -282,6 +282,31 @@ class Tree:
         """Number of nodes, internal and leaves."""
         return sum(1 for _ in self._nodes())
 
+    def n_distinct_subtrees(self) -> int:
+        """Number of distinct subtrees: equal subtrees counted once.
+
+        What a decision diagram that shares equal subtrees (an ADD, as SPUDD uses) stores.
+
+        Examples
+        --------
+        >>> a = Variable("a", (0, 1))
+        >>> b = Variable("b", (0, 1))
+        >>> inner = Tree.node(b, {0: Tree.leaf(1.0), 1: Tree.leaf(2.0)})
+        >>> t = Tree.node(a, {0: inner, 1: inner})
+        >>> t.n_nodes(), t.n_distinct_subtrees()
+        (7, 4)
+        """
+        seen: set[Tree] = set()
+        stack = [self]
+        while stack:
+            node = stack.pop()
+            if node not in seen:
+                seen.add(node)
+                stack.extend(child for _, child in node.branches)
+                if node.default is not None:
+                    stack.append(node.default)
+        return len(seen)
+
     def leaves(self) -> Iterator[tuple[tuple[tuple[str, Any], ...], Any]]:
         """Yield ``(path, data)`` per leaf; a path is ``((name, label or "other"), ...)``."""
         def walk(node: Tree, path: tuple) -> Iterator:
@@ -333,15 +358,16 @@ class Tree:
         """A ``networkx.DiGraph`` for drawing.
 
         Node attributes: ``label`` (the variable name, primed for ``"t+1"``, or the leaf
-        data as text), ``leaf`` (bool). Edge attribute ``label``: the branch value
-        (``"other"`` for the default branch). Node 0 is the root.
+        data as text), ``leaf`` (bool), and for a leaf ``data`` (the data itself). Edge
+        attribute ``label``: the branch value (``"other"`` for the default branch). Node 0
+        is the root.
         """
         graph = nx.DiGraph()
 
         def add(node: Tree) -> int:
             me = graph.number_of_nodes()
             if node.variable is None:
-                graph.add_node(me, label=_data_text(node.data), leaf=True)
+                graph.add_node(me, label=_data_text(node.data), leaf=True, data=node.data)
                 return me
             prime = "'" if node.time == "t+1" else ""
             graph.add_node(me, label=node.variable.name + prime, leaf=False)

@@ -18,9 +18,10 @@ from fest.checks import check_output
 from fest.domains import ENUMERABLE, make
 from fest.errors import UsageError
 from fest.models.dp import value_iteration
+from fest.models.sdp import structured_value_iteration
 from fest.teaching import plotting
 
-__all__ = ["DRAWINGS", "FIGURE_FORMATS", "Drawing", "draw"]
+__all__ = ["DRAWINGS", "FIGURE_FORMATS", "SDP_TREE_DOMAINS", "Drawing", "draw"]
 
 
 
@@ -64,8 +65,21 @@ def _draw_cpt(env: Any, ax: Any, action: str, variable: str) -> None:
     if variable not in cpts:
         raise UsageError(f"variable {variable!r} has no CPT under {action!r} (it keeps its "
                          f"value); variables with one: {', '.join(cpts)}")
-    plotting.draw_tree(cpts[variable], ax=ax,
-                                     title=f"CPT of {variable}' under {action}")
+    plotting.draw_tree(cpts[variable], ax=ax, title=f"CPT of {variable}' under {action}")
+
+
+def _draw_sdp_tree(env: Any, ax: Any, which: str) -> None:
+    solution = structured_value_iteration(env.fmdp, theta=1e-8)
+    nodes, leaves = solution.sizes()[which]
+    what = "V*" if which == "value" else "greedy policy (tied actions listed together)"
+    plotting.draw_tree(getattr(solution, which), ax=ax, horizontal=True,
+                       title=f"{env.name}: {what}, structured value iteration\n"
+                             f"{nodes} nodes, {leaves} leaves")
+
+
+#: Domains whose SVI trees are small enough to read on one page (taxi's value tree has
+#: hundreds of leaves; room's, one per cell).
+SDP_TREE_DOMAINS = ("coffee", "example")
 
 
 def _variables(env: Any) -> Sequence[str]:
@@ -89,6 +103,12 @@ DRAWINGS: dict[str, Drawing] = {
                       params=(("action", _actions),)),
     "values": Drawing("optimal values and greedy policy of a grid domain (value iteration)",
                       _draw_values, domains=("room",), figsize=(6, 5.5)),
+    "vtree": Drawing("the value tree of structured value iteration (Sec. 2.4.2)",
+                     lambda env, ax: _draw_sdp_tree(env, ax, "value"),
+                     domains=SDP_TREE_DOMAINS, figsize=(9, 8)),
+    "ptree": Drawing("the policy tree of structured value iteration, ties kept (Sec. 2.4.2)",
+                     lambda env, ax: _draw_sdp_tree(env, ax, "policy"),
+                     domains=SDP_TREE_DOMAINS, figsize=(9, 5.5)),
 }
 #: Formats of ``fest draw``, by file extension.
 FIGURE_FORMATS = (".png", ".svg")

@@ -6,12 +6,13 @@ can compose figures; nothing here computes results, it only shows what the libra
 
 from __future__ import annotations
 
-from collections.abc import Hashable, Sequence
+from collections.abc import Hashable, Mapping, Sequence
 
 import matplotlib.pyplot as plt
 import networkx as nx
 import numpy as np
 
+from fest.checks import is_real
 from fest.errors import InvalidActionError, InvalidStateError
 from fest.models.factored import FactoredMDP, Tree
 from fest.models.mdp import MDP
@@ -26,6 +27,7 @@ __all__ = [
     "draw_mdp",
     "draw_tree",
     "hierarchy_layout",
+    "leaf_text",
     "plot_convergence",
     "plot_grid_values",
     "state_text",
@@ -137,28 +139,105 @@ def plot_convergence(deltas: Sequence[float] | dict[str, Sequence[float]],
     return ax
 
 
-def draw_tree(tree: Tree, ax: plt.Axes | None = None, title: str | None = None) -> plt.Axes:
+def leaf_text(data: object, digits: int = 4) -> str:
+    """The text of a tree leaf on a drawing: numbers to ``digits`` significant digits.
+
+    A distribution (mapping) gives one ``value: probability`` line per outcome; a tuple (a
+    policy leaf: the set of best actions) one line per element, and ``"none"`` when empty
+    (a terminal state of a structured solution).
+
+    Examples
+    --------
+    >>> leaf_text(0.7902439024), leaf_text(0.0), leaf_text(True)
+    ('0.7902', '0', 'True')
+    >>> print(leaf_text(("Move", "GetUmbrella")))
+    Move
+    GetUmbrella
+    >>> print(leaf_text({"on": 0.7, "off": 0.30000000000000004}))
+    on: 0.7
+    off: 0.3
+    """
+    def number(x: object) -> str:
+        return f"{float(x):.{digits}g}" if is_real(x) else str(x)
+
+    if isinstance(data, Mapping):
+        return "\n".join(f"{k}: {number(v)}" for k, v in data.items())
+    if isinstance(data, tuple):
+        return "\n".join(number(x) for x in data) if data else "none"
+    return number(data)
+
+
+def _tidy_layout(G: nx.DiGraph, text: dict[int, str],
+                 horizontal: bool) -> dict[int, tuple[float, float]]:
+    """Positions of a tree (root 0): leaves side by side in depth-first order, each given
+    room for its text, a parent centred over its children, one level per depth."""
+    pos: dict[int, tuple[float, float]] = {}
+    edge = 0.0
+
+    def room(n: int) -> float:
+        lines = text[n].split("\n")
+        return max(1.0, 0.6 * len(lines)) if horizontal \
+            else max(1.0, max(map(len, lines)) / 7)
+
+    def place(n: int, depth: int) -> float:
+        nonlocal edge
+        kids = list(G.successors(n))
+        if kids:
+            xs = [place(k, depth + 1) for k in kids]
+            x = (xs[0] + xs[-1]) / 2
+        else:
+            width = room(n)
+            x, edge = edge + width / 2, edge + width
+        pos[n] = (depth, -x) if horizontal else (x, -depth)
+        return x
+
+    place(0, 0)
+    return pos
+
+
+def draw_tree(tree: Tree, ax: plt.Axes | None = None, title: str | None = None, *,
+              horizontal: bool = False, digits: int = 4, font_size: float = 8) -> plt.Axes:
     """Draw a decision tree (a CPT, reward, policy or value tree; Figs. 2.3, 2.4, 4.1).
 
     Internal nodes show the tested variable (primed when it is tested after the action),
-    edges the branch value, leaves their data.
+    edges the branch value, leaves their data (:func:`leaf_text`: numbers to ``digits``
+    significant digits, an action set one name per line).
+
+    Parameters
+    ----------
+    tree : Tree
+    ax : matplotlib Axes, optional
+    title : str, optional
+    horizontal : bool
+        Root on the left, leaves in a column on the right: for trees with many leaves
+        (give the Axes a tall figure, about 0.4 inch per leaf).
+    digits : int
+        Significant digits of numeric leaves.
+    font_size : float
+        Of the node and edge labels, in points.
     """
     ax = _axes(ax, (6, 4))
     G = tree.to_networkx()
-    pos = hierarchy_layout(G, root=0)
     leaves = [n for n, d in G.nodes(data=True) if d["leaf"]]
     inner = [n for n in G if n not in leaves]
+    text = {n: leaf_text(G.nodes[n]["data"], digits) for n in leaves}
+    pos = _tidy_layout(G, text, horizontal)
     nx.draw_networkx_nodes(G, pos, nodelist=inner, ax=ax, node_color="#aed6f1",
                            node_size=900, edgecolors="k")
-    nx.draw_networkx_nodes(G, pos, nodelist=leaves, ax=ax, node_color="#fdebd0",
-                           node_shape="s", node_size=1400, edgecolors="k")
-    # one line per outcome of a distribution leaf, so that long CPT leaves stay readable
-    labels = {n: d["label"].replace(", ", "\n") if d["leaf"] else d["label"]
-              for n, d in G.nodes(data=True)}
-    nx.draw_networkx_labels(G, pos, labels, ax=ax, font_size=8)
-    nx.draw_networkx_edges(G, pos, ax=ax, arrows=True, node_size=1100)
+    nx.draw_networkx_labels(G, pos, {n: G.nodes[n]["label"] for n in inner}, ax=ax,
+                            font_size=font_size)
+    # a leaf is its text in a box (as large as the text); arrows stop at the box
+    nx.draw_networkx_labels(G, pos, text, ax=ax, font_size=font_size,
+                            bbox={"boxstyle": "square,pad=0.4", "fc": "#fdebd0", "ec": "k"})
+    for n in leaves:
+        lines = text[n].split("\n")
+        half = (max(map(len, lines)) * 0.3 if horizontal else len(lines) * 0.6) * font_size
+        nx.draw_networkx_edges(G, pos, edgelist=list(G.in_edges(n)), ax=ax, arrows=True,
+                               node_size=900, min_target_margin=half + 0.4 * font_size + 2)
+    nx.draw_networkx_edges(G, pos, edgelist=[e for e in G.edges if e[1] in inner], ax=ax,
+                           arrows=True, node_size=900)
     nx.draw_networkx_edge_labels(G, pos, nx.get_edge_attributes(G, "label"), ax=ax,
-                                 font_size=8)
+                                 font_size=font_size)
     if title:
         ax.set_title(title)
     ax.set_axis_off()

@@ -7,8 +7,8 @@ line (plus a hint when wrong). Checks accept wrong answers of the wrong type gra
 say what was expected instead of raising from deep inside.
 
 The checks live in one module per notebook topic (``mdp``: 01-02, ``rl``: 03, ``est``:
-04-05, ``factored_est``: 06-07, ``hexq``: 08, ``experiments``: 09, ``scaling``: 10-11) and
-are all re-exported here, with :class:`Verdict`.
+04-05, ``factored_est``: 06-07, ``hexq``: 08, ``experiments``: 09, ``scaling``: 10-11, ``sdp``:
+12) and are all re-exported here, with :class:`Verdict`.
 """
 
 from __future__ import annotations
@@ -51,6 +51,7 @@ from fest.teaching.exercises.scaling import (
     check_optimal_start_value,
     check_parents,
 )
+from fest.teaching.exercises.sdp import check_merge_max, check_regress_one
 
 __all__ = [
     "Verdict",
@@ -69,11 +70,13 @@ __all__ = [
     "check_level1_exits",
     "check_loglog_slope",
     "check_mean_curve",
+    "check_merge_max",
     "check_optimal_start_value",
     "check_parents",
     "check_policy_value",
     "check_probable_histories",
     "check_q_update",
+    "check_regress_one",
     "check_replayed_state",
     "check_state_count",
     "check_state_diff",

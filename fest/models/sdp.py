@@ -1,0 +1,668 @@
+"""Structured dynamic programming: SVI and SPI on decision trees (thesis Sec. 2.4.2).
+
+Structured value iteration (SVI) and structured policy iteration (SPI) of Boutilier, Dearden &
+Goldszmidt ("Exploiting structure in policy construction", IJCAI 1995; "Stochastic dynamic
+programming with factored representations", Artificial Intelligence 121, 2000) solve a
+:class:`~fest.models.factored.FactoredMDP` without listing its states: values, Q-functions
+and policies are decision trees, and each Bellman backup is a few tree operations.
+
+- **Regress** (:func:`regress`): the tree of ``sum_s' P(s' | s, a) f(s, s')`` for a tree
+  ``f`` over the state and the next state. Our DBNs have no synchronic arcs, so the classic
+  PRegress applies: a test of ``x'`` becomes the CPT tree of ``x`` under ``a``, its leaves
+  weighting the regressed children. ``Q_a = Regress(R_a + gamma * prime(V), a)`` (a reward
+  tree may test the next state, so it is regressed together with ``gamma V'``).
+- **Merge** (:func:`merge`, :func:`argmax_merge`): combine two trees leaf by leaf with sum,
+  max, difference, or keep the set of actions of largest value.
+- **Simplify** (:func:`simplify`): drop tests fixed by the path, collapse equal children,
+  round float leaves to a tolerance.
+- **SVI** (:func:`structured_value_iteration`) and **SPI**
+  (:func:`structured_policy_iteration`): the loops of :mod:`fest.models.dp` on trees.
+
+The trees are built in one variable order (next-state tests above current-state tests,
+each in the model's order; :mod:`fest.models.tree_ops`), which makes them reduced and
+canonical for that order. Trees of different shapes can still be the same function, so
+compare results by evaluating them on states. The choices are in
+docs/ambiguities.md#sdp.
+
+Examples
+--------
+>>> import fest
+>>> coffee = fest.make("coffee")
+>>> sol = structured_value_iteration(coffee.fmdp)
+>>> sol.converged, sol.sizes()["value"]
+(True, (39, 20))
+>>> round(sol.value.evaluate((0, 0, 0, 0, 0, 1), coffee.variables), 6)
+0.640098
+>>> sol.policy.evaluate((0, 0, 0, 0, 0, 1), coffee.variables)   # the exact tie when it rains
+('Move', 'GetUmbrella')
+"""
+
+from __future__ import annotations
+
+import math
+import types
+from collections.abc import Callable, Hashable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from fest.checks import check_int, is_real
+from fest.errors import InvalidMDPError, InvalidModelError, UnknownNameError
+from fest.models.factored import FactoredMDP
+from fest.models.tree import Tree, Variable
+from fest.models.tree_ops import Forest, Node, digits_of
+
+__all__ = [
+    "LEAF_TOLERANCE",
+    "TIE_TOLERANCE",
+    "TreeSolution",
+    "argmax_merge",
+    "merge",
+    "prime",
+    "regress",
+    "simplify",
+    "structured_policy_iteration",
+    "structured_value_iteration",
+]
+
+#: Float leaves are rounded to ``ceil(-log10(tolerance))`` decimals (here 12): float noise
+#: makes no split, and the values move by far less than any ``theta`` used in practice.
+LEAF_TOLERANCE = 1e-12
+#: Actions whose Q is within this of the best are tied: all are kept in a policy leaf (SVI),
+#: and SPI keeps the current action unless another is better by more.
+TIE_TOLERANCE = 1e-9
+
+#: The named leaf operators of :func:`merge`.
+_OPERATORS: dict[str, Callable[[float, float], float]] = {
+    "sum": lambda x, y: x + y,
+    "max": max,
+    "min": min,
+    "difference": lambda x, y: x - y,
+    "product": lambda x, y: x * y,
+}
+
+
+@dataclass(frozen=True)
+class TreeSolution:
+    """Result of :func:`structured_value_iteration` or :func:`structured_policy_iteration`.
+
+    Attributes
+    ----------
+    value : Tree
+        V as a tree over the current state (float leaves); ``value.evaluate(state,
+        variables)`` reads V(s). Terminal states have value 0. At invalid combinations of
+        values (room's wall cells, taxi's impossible pairs) the leaf means nothing.
+    policy : Tree
+        Leaves are tuples of action names in action order: every action of largest Q
+        within ``tie_tolerance`` (SVI), or the one action of the policy (SPI). Terminal
+        states get the empty tuple.
+    q : mapping {action name: Tree}
+        Q_a = Regress(R_a + gamma * prime(V), a), 0 at terminal states: the last backup.
+    iterations : int
+        Sweeps (SVI) or improvement rounds (SPI), as in :mod:`fest.models.dp`.
+    converged : bool
+        False when ``max_iterations`` (or SPI's ``max_sweeps``) ran out first.
+    deltas : tuple of float
+        The largest value change of every sweep (SVI) or the first sweep of every policy
+        evaluation (SPI): the Bellman residual a convergence plot shows.
+    """
+
+    value: Tree
+    policy: Tree
+    q: Mapping[str, Tree]
+    iterations: int
+    converged: bool
+    deltas: tuple[float, ...] = ()
+    _sizes: dict = field(init=False, repr=False, compare=False, default=None)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "q", types.MappingProxyType(dict(self.q)))
+
+    def sizes(self) -> dict[str, tuple[int, int]]:
+        """``{"value": (nodes, leaves), "policy": (nodes, leaves), "q[a]": ...}`` as trees.
+
+        Nodes count internal nodes and leaves; a subtree reached by two paths counts twice.
+        """
+        if self._sizes is None:
+            out = {"value": _size(self.value), "policy": _size(self.policy)}
+            out.update({f"q[{a}]": _size(t) for a, t in self.q.items()})
+            object.__setattr__(self, "_sizes", out)
+        return dict(self._sizes)
+
+
+def _size(tree: Tree) -> tuple[int, int]:
+    return tree.n_nodes(), sum(1 for _ in tree.leaves())
+
+
+# -- the operations on fest trees --------------------------------------------------------
+def prime(tree: Tree) -> Tree:
+    """The same tree testing every variable at ``t+1``: V(s) becomes V(s').
+
+    Examples
+    --------
+    >>> A = Variable("A", (0, 1))
+    >>> prime(Tree.node(A, {0: Tree.leaf(0.0), 1: Tree.leaf(1.0)}))
+    Tree(A'? {0: Tree.leaf(0), 1: Tree.leaf(1)})
+    """
+    if tree.is_leaf:
+        return tree
+    return Tree(variable=tree.variable, time="t+1",
+                branches=tuple((v, prime(c)) for v, c in tree.branches),
+                default=None if tree.default is None else prime(tree.default))
+
+
+def simplify(tree: Tree, tolerance: float = LEAF_TOLERANCE) -> Tree:
+    """Simplify: drop tests fixed by the path, collapse equal children, round float leaves.
+
+    The tree keeps its own order of tests (unlike :func:`merge`, which rebuilds in one
+    order). Float leaves are rounded to ``ceil(-log10(tolerance))`` decimals; other leaf
+    data is kept. A test at ``t`` and a test at ``t+1`` of the same variable are different
+    tests.
+
+    Parameters
+    ----------
+    tree : Tree
+    tolerance : float
+        In (0, 1).
+
+    Raises
+    ------
+    InvalidMDPError
+        If ``tolerance`` is not in (0, 1).
+
+    Examples
+    --------
+    >>> A, B = Variable("A", (0, 1)), Variable("B", (0, 1))
+    >>> t = Tree.node(A, {0: Tree.node(A, {0: Tree.leaf(0.1 + 0.2), 1: Tree.leaf(5.0)}),
+    ...                   1: Tree.node(B, {0: Tree.leaf(1.0), 1: Tree.leaf(1.0)})})
+    >>> simplify(t)
+    Tree(A? {0: Tree.leaf(0.3), 1: Tree.leaf(1)})
+    """
+    ndigits = digits_of(_check_tolerance(tolerance))
+
+    def rec(t: Tree, fixed: dict[tuple[str, str], tuple]) -> Tree:
+        if t.is_leaf:
+            data = t.data
+            if is_real(data):
+                return Tree.leaf(round(float(data), ndigits) + 0.0)
+            return Tree.leaf(data)
+        var, where = t.variable, (t.variable.name, t.time)
+        possible = fixed.get(where, var.values)
+        if len(possible) == 1:
+            return rec(t.child(possible[0]), fixed)
+        listed = {v for v, _ in t.branches}
+        kids = {v: rec(c, {**fixed, where: (v,)}) for v, c in t.branches if v in possible}
+        rest = tuple(v for v in possible if v not in listed)
+        default = rec(t.default, {**fixed, where: rest}) if rest else None
+        options = [*kids.values(), *([default] if default is not None else [])]
+        if all(o == options[0] for o in options):
+            return options[0]
+        if default is None and len(kids) < len(var):   # values the path excludes
+            default = options[0]
+        return Tree.node(var, kids, default=default, time=t.time)
+
+    return rec(tree, {})
+
+
+def merge(first: Tree, second: Tree, op: str | Callable[[Any, Any], Any] = "sum",
+          tolerance: float = LEAF_TOLERANCE) -> Tree:
+    """Merge two trees leaf by leaf: the tree of ``op(first(s), second(s))``.
+
+    The result tests the variables of both trees, in the order they first appear (first
+    tree, then second; next-state tests above current-state ones), each at most once per
+    path; it is simplified (equal children collapsed, float leaves rounded).
+
+    Parameters
+    ----------
+    first, second : Tree
+    op : {"sum", "max", "min", "difference", "product"} or callable (a, b) -> hashable
+        ``"difference"`` is ``first - second``.
+    tolerance : float
+        Float leaves are rounded as by :func:`simplify`.
+
+    Raises
+    ------
+    UnknownNameError
+        If ``op`` is an unknown name.
+    InvalidModelError
+        If the trees test two different variables of one name.
+    InvalidMDPError
+        If ``tolerance`` is not in (0, 1).
+
+    Examples
+    --------
+    >>> A, B = Variable("A", (0, 1)), Variable("B", (0, 1))
+    >>> a = Tree.node(A, {0: Tree.leaf(0.0), 1: Tree.leaf(2.0)})
+    >>> b = Tree.node(B, {0: Tree.leaf(1.0), 1: Tree.leaf(3.0)})
+    >>> best = merge(a, b, "max")
+    >>> [best.evaluate({"A": i, "B": j}) for i in (0, 1) for j in (0, 1)]
+    [1.0, 3.0, 2.0, 3.0]
+    >>> merge(a, a, "difference")
+    Tree.leaf(0)
+    """
+    if isinstance(op, str):
+        if op not in _OPERATORS:
+            raise UnknownNameError(f"merge: unknown operator {op!r}; expected one of "
+                                   f"{sorted(_OPERATORS)} or a callable")
+        fn = _OPERATORS[op]
+    elif callable(op):
+        fn = op
+    else:
+        raise UnknownNameError(f"merge: op must be a name or a callable, got {op!r}")
+    forest = Forest(_variables_of(first, second), digits_of(_check_tolerance(tolerance)))
+    nodes = [forest.from_tree(t, _number_or_data) for t in (first, second)]
+    return forest.to_tree(forest.apply(fn, nodes))
+
+
+def argmax_merge(trees: Mapping[str, Tree], tolerance: float = LEAF_TOLERANCE,
+                 tie_tolerance: float = TIE_TOLERANCE) -> Tree:
+    """Merge Q trees into a policy tree whose leaves are the sets of best actions.
+
+    Parameters
+    ----------
+    trees : mapping {action name: Tree}
+        Float leaves; the order of the mapping is the order of the names in a leaf.
+    tolerance : float
+        Leaves are rounded first, as by :func:`simplify`.
+    tie_tolerance : float
+        An action is kept when its value is within this of the best (>= 0).
+
+    Returns
+    -------
+    Tree
+        Leaves are tuples of action names, never empty.
+
+    Raises
+    ------
+    InvalidModelError
+        If ``trees`` is empty.
+    InvalidMDPError
+        If a tolerance is out of range.
+
+    Examples
+    --------
+    >>> A = Variable("A", (0, 1))
+    >>> go = Tree.node(A, {0: Tree.leaf(1.0), 1: Tree.leaf(0.0)})
+    >>> argmax_merge({"go": go, "stay": Tree.leaf(0.0)})
+    Tree(A? {0: Tree.leaf(('go',)), 1: Tree.leaf(('go', 'stay'))})
+    """
+    names = list(trees)
+    if not names:
+        raise InvalidModelError("argmax_merge needs at least one tree")
+    tie = _check_tie(tie_tolerance)
+    forest = Forest(_variables_of(*trees.values()), digits_of(_check_tolerance(tolerance)))
+    nodes = [forest.from_tree(trees[a], float) for a in names]
+    best = forest.apply(lambda *q: _best(q, tie), nodes)
+    return forest.to_tree(best, lambda acts: tuple(names[a] for a in acts))
+
+
+def regress(tree: Tree, fmdp: FactoredMDP, action: int | str,
+            tolerance: float = LEAF_TOLERANCE) -> Tree:
+    """Regress: the tree of ``sum_s' P(s' | s, a) f(s, s')`` (PRegress, no synchronic arcs).
+
+    ``f`` is ``tree``: float leaves, tests of the current state (``"t"``) and of the next
+    state (``"t+1"``). Each ``t+1`` test of ``x`` is replaced by the CPT tree of ``x`` under
+    ``action`` (a variable without a CPT persists), whose leaves weight the regressed
+    children; tests at ``t`` stay. With ``tree = R_a + gamma * prime(V)`` (:func:`merge`,
+    :func:`prime`) the result is Q_a(s) before terminal states are masked.
+
+    Parameters
+    ----------
+    tree : Tree
+    fmdp : FactoredMDP
+    action : int or str
+        An action index or name.
+    tolerance : float
+        Float leaves are rounded as by :func:`simplify`.
+
+    Returns
+    -------
+    Tree
+        A tree over the current state only.
+
+    Raises
+    ------
+    InvalidModelError
+        If ``tree`` tests a variable that is not one of the model's, or ``fmdp`` is not a
+        FactoredMDP.
+    InvalidMDPError
+        If ``tolerance`` is out of range.
+    InvalidActionError, UnknownNameError
+        If ``action`` is not an action of the model.
+
+    Examples
+    --------
+    A coin that ``flip`` turns over with probability 0.5; the tree pays 1 for heads next.
+
+    >>> from fest.models.factored import ActionDBN
+    >>> coin = Variable("coin", ("tails", "heads"))
+    >>> flip = ActionDBN("flip", {"coin": Tree.leaf({"tails": 0.5, "heads": 0.5})})
+    >>> m = FactoredMDP([coin], ["flip"], [flip], Tree.leaf(0.0), gamma=0.9,
+    ...                 terminal=lambda s: False, initial=[((0,), 1.0)])
+    >>> heads = Tree.node(coin, {"heads": Tree.leaf(1.0), "tails": Tree.leaf(0.0)},
+    ...                   time="t+1")
+    >>> regress(heads, m, "flip")
+    Tree.leaf(0.5)
+    """
+    _check_model(fmdp)
+    a = _action_index(fmdp, action)
+    backup = _Backup(fmdp, Tree.leaf(False), _check_tolerance(tolerance))
+    forest = backup.forest
+    node = forest.regress(forest.from_tree(tree, float), lambda i: backup.cpt(a, i))
+    return forest.to_tree(node)
+
+
+# -- SVI and SPI ------------------------------------------------------------------------
+def structured_value_iteration(fmdp: FactoredMDP, theta: float = 1e-8,
+                               max_iterations: int = 100_000, *,
+                               terminal: Tree | None = None,
+                               tolerance: float = LEAF_TOLERANCE,
+                               tie_tolerance: float = TIE_TOLERANCE) -> TreeSolution:
+    """Structured value iteration (SVI; Boutilier, Dearden & Goldszmidt 1995, 2000).
+
+    ``V_0 = 0``; each sweep computes ``Q_a = Regress(R_a + gamma * prime(V), a)`` for every
+    action, sets it to 0 on terminal states, and max-merges: ``V <- max_a Q_a``. It stops
+    when the largest change of a sweep (the largest leaf of ``|V_new - V|``) is at most
+    ``theta``, as :func:`fest.models.dp.value_iteration` does; the synchronous sweeps are
+    the same, so on valid states the values equal those of the flat solver sweep for sweep.
+    The policy is greedy in one more backup, keeping every tied action.
+
+    Parameters
+    ----------
+    fmdp : FactoredMDP
+    theta : float
+        Stopping threshold (> 0) on the largest change of one sweep.
+    max_iterations : int
+        Sweeps allowed (``converged`` is then False).
+    terminal : Tree, optional
+        Terminal states as a tree over the current state with bool leaves; default
+        ``fmdp.terminal_tree`` (every fest domain has one).
+    tolerance : float
+        Float leaves are rounded to ``ceil(-log10(tolerance))`` decimals.
+    tie_tolerance : float
+        Actions within this of the best Q share a policy leaf.
+
+    Returns
+    -------
+    TreeSolution
+
+    Raises
+    ------
+    InvalidMDPError
+        If ``theta <= 0``, ``max_iterations < 1`` or a tolerance is out of range.
+    InvalidModelError
+        If ``fmdp`` is not a FactoredMDP, or no terminal tree is given and the model has
+        none, or the terminal tree tests the next state.
+
+    Examples
+    --------
+    >>> import fest
+    >>> env = fest.make("example")
+    >>> sol = structured_value_iteration(env.fmdp)
+    >>> [round(sol.value.evaluate((i,), env.variables), 4) for i in range(4)]
+    [0.9536, 0.9291, 1.0, 0.0]
+    >>> [sol.policy.evaluate((i,), env.variables) for i in range(4)]
+    [('a2',), ('a4',), ('a3',), ()]
+    """
+    _check_solver(fmdp, theta, max_iterations)
+    backup = _Backup(fmdp, _terminal_of(fmdp, terminal), _check_tolerance(tolerance))
+    tie = _check_tie(tie_tolerance)
+    forest = backup.forest
+    V = forest.leaf(0.0)
+    deltas: list[float] = []
+    converged = False
+    actions = range(len(fmdp.actions))
+    for _ in range(max_iterations):
+        Vp = forest.prime(V)
+        new = forest.apply(lambda *q: max(q), [backup.q(a, Vp) for a in actions])
+        delta = backup.max_difference(new, V)
+        V = new
+        deltas.append(delta)
+        if delta <= theta:
+            converged = True
+            break
+    Q = backup.all_q(V)
+    policy = forest.apply(lambda done, *q: () if done else _best(q, tie), [backup.terminal, *Q])
+    return backup.solution(V, policy, Q, len(deltas), converged, deltas)
+
+
+def structured_policy_iteration(fmdp: FactoredMDP, theta: float = 1e-10,
+                                max_iterations: int = 10_000, max_sweeps: int = 1_000_000, *,
+                                terminal: Tree | None = None,
+                                tolerance: float = LEAF_TOLERANCE,
+                                tie_tolerance: float = TIE_TOLERANCE) -> TreeSolution:
+    """Structured policy iteration (SPI; Boutilier, Dearden & Goldszmidt 1995, 2000).
+
+    Starts from the policy tree that takes action 0 everywhere and ``V = 0``, as
+    :func:`fest.models.dp.policy_iteration` does. Each round evaluates the policy tree by
+    successive approximation on trees (``V <- Q_pi(s)(V)``: the Q tree of each leaf's
+    action, merged along the policy tree; warm-started from the previous round) until a
+    sweep changes V by at most ``theta``, then improves it: each leaf takes the best action
+    of ``Q_a = Regress(R_a + gamma * prime(V), a)``, keeping the current one unless another
+    is better by more than ``tie_tolerance``. It stops when the policy tree is unchanged
+    (the trees are canonical, so unchanged means the same function).
+
+    Parameters
+    ----------
+    fmdp : FactoredMDP
+    theta : float
+        Threshold (> 0) of each policy evaluation.
+    max_iterations : int
+        Improvement rounds allowed.
+    max_sweeps : int
+        Sweeps allowed in one evaluation (gamma = 1 with a policy that never ends would
+        sweep forever); running out ends with ``converged=False``.
+    terminal, tolerance, tie_tolerance
+        As in :func:`structured_value_iteration`.
+
+    Returns
+    -------
+    TreeSolution
+        ``policy`` leaves hold one action each (the empty tuple at terminal states).
+
+    Raises
+    ------
+    InvalidMDPError, InvalidModelError
+        As :func:`structured_value_iteration`.
+
+    Examples
+    --------
+    >>> import fest
+    >>> env = fest.make("example")
+    >>> sol = structured_policy_iteration(env.fmdp)
+    >>> [sol.policy.evaluate((i,), env.variables) for i in range(4)], sol.iterations
+    ([('a2',), ('a4',), ('a3',), ()], 2)
+    """
+    _check_solver(fmdp, theta, max_iterations)
+    check_int("max_sweeps", max_sweeps, minimum=1, error=InvalidMDPError)
+    backup = _Backup(fmdp, _terminal_of(fmdp, terminal), _check_tolerance(tolerance))
+    tie = _check_tie(tie_tolerance)
+    forest = backup.forest
+    pi, V = forest.leaf(0), forest.leaf(0.0)
+    deltas: list[float] = []
+    for rounds in range(1, max_iterations + 1):
+        used = sorted(set(forest.leaf_data(pi)))
+        where = {a: k for k, a in enumerate(used)}
+        first = None
+        for _ in range(max_sweeps):
+            Vp = forest.prime(V)
+            new = forest.apply(lambda a, *q, where=where: q[where[a]],
+                               [pi, *(backup.q(a, Vp) for a in used)])
+            delta = backup.max_difference(new, V)
+            V = new
+            first = delta if first is None else first
+            if delta <= theta:
+                break
+        else:
+            deltas.append(float(first))
+            return backup.solution(V, _policy_sets(backup, pi), backup.all_q(V), rounds,
+                                   False, deltas)
+        deltas.append(float(first))
+        Q = backup.all_q(V)
+        improved = forest.apply(lambda done, a, *q: a if done else _improve(a, q, tie),
+                                [backup.terminal, pi, *Q])
+        if improved is pi:
+            return backup.solution(V, _policy_sets(backup, pi), Q, rounds, True, deltas)
+        pi = improved
+    return backup.solution(V, _policy_sets(backup, pi), backup.all_q(V), max_iterations, False,
+                           deltas)
+
+
+# -- helpers ----------------------------------------------------------------------------
+class _Backup:
+    """The Bellman backup of one model on ordered trees: CPTs, regressed rewards, the mask."""
+
+    def __init__(self, fmdp: FactoredMDP, terminal: Tree, tolerance: float) -> None:
+        self.fmdp = fmdp
+        self.forest = forest = Forest(fmdp.variables, digits_of(tolerance))
+        self.gamma = fmdp.gamma
+        self.terminal = forest.from_tree(terminal, bool)
+        self._cpts: dict[tuple[int, int], Node] = {}
+        self._rewards: dict[int, Node] = {}
+
+    def cpt(self, a: int, i: int) -> Node:
+        """The ordered CPT of variable ``i`` under action ``a``: leaves are probability tuples."""
+        found = self._cpts.get((a, i))
+        if found is None:
+            var, forest = self.fmdp.variables[i], self.forest
+            tree = self.fmdp.dbns[a].cpts.get(var.name)
+            if tree is None:          # no CPT: the variable keeps its value
+                one_hot = [tuple(float(j == k) for k in range(len(var))) for j in range(len(var))]
+                found = forest.node(forest.n + i, [forest.leaf(p) for p in one_hot])
+            else:
+                found = forest.from_tree(tree, lambda d, var=var: tuple(
+                    float(d.get(v, 0.0)) for v in var.values))
+            self._cpts[(a, i)] = found
+        return found
+
+    def reward(self, a: int) -> Node:
+        """``sum_s' P(s' | s, a) R_a(s, s')``: the reward tree regressed once."""
+        found = self._rewards.get(a)
+        if found is None:
+            forest = self.forest
+            tree = forest.from_tree(self.fmdp.rewards[a], float)
+            found = self._rewards[a] = forest.regress(tree, lambda i: self.cpt(a, i))
+        return found
+
+    def q(self, a: int, Vp: Node) -> Node:
+        """``Q_a = Regress(R_a + gamma V', a)``, 0 on terminal states.
+
+        Regress is linear, so the reward is regressed once and added to the regressed
+        ``gamma V'``: the same function as regressing their merge (docs/ambiguities.md#sdp).
+        """
+        gamma, forest = self.gamma, self.forest
+        future = forest.regress(Vp, lambda i: self.cpt(a, i))
+        return forest.apply(lambda done, r, v: 0.0 if done else r + gamma * v,
+                            [self.terminal, self.reward(a), future])
+
+    def all_q(self, V: Node) -> list[Node]:
+        Vp = self.forest.prime(V)
+        return [self.q(a, Vp) for a in range(len(self.fmdp.actions))]
+
+    def max_difference(self, first: Node, second: Node) -> float:
+        """The largest ``|first(s) - second(s)|``, without building the difference tree."""
+        cache: dict[tuple[int, int], float] = {}
+        sizes = self.forest.sizes
+
+        def rec(x: Node, y: Node) -> float:
+            if x is y:
+                return 0.0
+            index = (x.uid, y.uid)
+            found = cache.get(index)
+            if found is None:
+                top = min(x.key, y.key)
+                if x.is_leaf and y.is_leaf:
+                    found = abs(x.data - y.data)
+                else:
+                    found = max(rec(x.kids[j] if x.key == top else x,
+                                    y.kids[j] if y.key == top else y)
+                                for j in range(sizes[top]))
+                cache[index] = found
+            return found
+
+        return float(rec(first, second))
+
+    def solution(self, V: Node, policy: Node, Q: Sequence[Node], iterations: int,
+                 converged: bool, deltas: Sequence[float]) -> TreeSolution:
+        forest, names = self.forest, self.fmdp.actions
+        return TreeSolution(
+            value=forest.to_tree(V),
+            policy=forest.to_tree(policy, lambda acts: tuple(names[a] for a in acts)),
+            q={name: forest.to_tree(q) for name, q in zip(names, Q, strict=True)},
+            iterations=iterations, converged=converged, deltas=tuple(deltas))
+
+
+def _policy_sets(backup: _Backup, pi: Node) -> Node:
+    return backup.forest.apply(lambda done, a: () if done else (a,), [backup.terminal, pi])
+
+
+def _best(q: Sequence[float], tie: float) -> tuple[int, ...]:
+    top = max(q)
+    return tuple(a for a, v in enumerate(q) if v >= top - tie)
+
+
+def _improve(current: int, q: Sequence[float], tie: float) -> int:
+    top = max(q)
+    return current if q[current] >= top - tie else q.index(top)
+
+
+def _number_or_data(data: Any) -> Hashable:
+    return float(data) if is_real(data) else data
+
+
+def _variables_of(*trees: Tree) -> list[Variable]:
+    found: dict[str, Variable] = {}
+    for tree in trees:
+        for var in tree.tested_variables():
+            if found.setdefault(var.name, var) != var:
+                raise InvalidModelError(f"two different variables are named {var.name!r}: "
+                                        f"{found[var.name]!r} and {var!r}")
+    return list(found.values())
+
+
+def _terminal_of(fmdp: FactoredMDP, terminal: Tree | None) -> Tree:
+    if terminal is None:
+        terminal = fmdp.terminal_tree
+    if terminal is None:
+        raise InvalidModelError(
+            "the model's terminal states are a function, not a tree: give terminal= a Tree "
+            "over the current state with bool leaves (Tree.leaf(False) when none is terminal)")
+    if not isinstance(terminal, Tree):
+        raise InvalidModelError(f"terminal must be a Tree with bool leaves, got {terminal!r}")
+    late = [v.name for v in terminal.tested_variables("t+1")]
+    if late:
+        raise InvalidModelError(f"the terminal tree tests {late} at t+1; it is a function of "
+                                "the current state")
+    return terminal
+
+
+def _action_index(fmdp: FactoredMDP, action: int | str) -> int:
+    if isinstance(action, str):
+        if action not in fmdp.actions:
+            raise UnknownNameError(f"unknown action {action!r}; expected one of "
+                                   f"{list(fmdp.actions)}")
+        return fmdp.actions.index(action)
+    return fmdp.check_action(action)
+
+
+def _check_model(fmdp: Any) -> None:
+    if not isinstance(fmdp, FactoredMDP):
+        raise InvalidModelError(f"expected a FactoredMDP (env.fmdp), got {type(fmdp).__name__}")
+
+
+def _check_solver(fmdp: Any, theta: float, max_iterations: int) -> None:
+    _check_model(fmdp)
+    if not is_real(theta) or not theta > 0 or not math.isfinite(theta):
+        raise InvalidMDPError(f"theta must be a number > 0, got {theta!r}")
+    check_int("max_iterations", max_iterations, minimum=1, error=InvalidMDPError)
+
+
+def _check_tolerance(tolerance: float) -> float:
+    if not is_real(tolerance) or not 0 < tolerance < 1:
+        raise InvalidMDPError(f"tolerance must be a number in (0, 1), got {tolerance!r}")
+    return float(tolerance)
+
+
+def _check_tie(tie: float) -> float:
+    if not is_real(tie) or not 0 <= tie < math.inf:
+        raise InvalidMDPError(f"tie_tolerance must be a number >= 0, got {tie!r}")
+    return float(tie)
