@@ -22,8 +22,8 @@ bench
     Speed and size ratios measured side by side, each with its goal.
 draw KIND DOMAIN [ARG ...] OUT
     A drawing of :data:`fest.teaching.drawings.DRAWINGS` into a PNG or SVG file.
-exercises export SOURCE OUT / exercises check PATH ...
-    Student copies of the notebooks, and their scores.
+exercises export SOURCE OUT / exercises check PATH ... / exercises grade SUBMISSIONS
+    Student copies of the notebooks, their scores, and a class's gradebook.
 """
 
 from __future__ import annotations
@@ -71,6 +71,9 @@ COMMANDS = {
                                 "replaced by stubs", "add_export_arguments", "export_main"),
     "exercises check": Command("exercises", "run notebooks and score each exercise (exit 0 when "
                                "all are correct)", "add_check_arguments", "check_main"),
+    "exercises grade": Command("exercises", "score a folder of submissions (one folder per "
+                               "student) into a gradebook CSV", "add_grade_arguments",
+                               "grade_main"),
 }
 #: Groups of subcommands and their help lines.
 GROUPS = {"exercises": "student copies of the notebooks and their scores"}

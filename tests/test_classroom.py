@@ -9,7 +9,10 @@ look for the solution lines in the student's.
 
 from __future__ import annotations
 
+import csv
 import json
+import shutil
+import subprocess
 from pathlib import Path
 
 import nbformat
@@ -94,7 +97,7 @@ def test_student_copy_replaces_each_solution_by_a_stub(path: Path, student_dir: 
 @pytest.mark.parametrize("path", NOTEBOOKS[:2], ids=lambda p: p.name)
 def test_student_copy_stops_at_each_stub_when_run(path: Path, student_dir: Path) -> None:
     results = check_notebook(student_dir / path.name)
-    assert [r.cell for r in results] == classroom.exercise_cells(nbformat.read(path, 4))
+    assert [r.cell - 1 for r in results] == classroom.exercise_cells(nbformat.read(path, 4))
     assert {r.status for r in results} == {"not done"}, classroom.format_report(results)
 
 
@@ -150,14 +153,14 @@ def test_bad_markers_are_refused_naming_notebook_cell_and_line(
            [nbformat.v4.new_markdown_cell("# t"), nbformat.v4.new_code_cell(source)])
     with pytest.raises(InvalidNotebookError) as error:
         export(tmp_path / "src", tmp_path / "out")
-    assert str(error.value).startswith(f"b_bad.ipynb, cell 1, line {line}: ")
+    assert str(error.value).startswith(f"b_bad.ipynb, cell 2, line {line}: ")  # from 1
     assert says in str(error.value)
     assert not (tmp_path / "out").exists()  # nothing written, not even the good notebook
 
 
 def test_marker_in_a_markdown_cell_is_refused(tmp_path: Path) -> None:
     path = _write(tmp_path, "md.ipynb", [nbformat.v4.new_markdown_cell(f"text\n{BEGIN}\nsecret")])
-    with pytest.raises(InvalidNotebookError, match=r"md.ipynb, cell 0, line 2: .*markdown"):
+    with pytest.raises(InvalidNotebookError, match=r"md.ipynb, cell 1, line 2: .*markdown"):
         export(path, tmp_path / "out")
 
 
@@ -207,9 +210,9 @@ def _scoring_notebook(folder: Path) -> Path:
 def test_check_scores_each_kind_of_outcome(tmp_path: Path) -> None:
     path = _scoring_notebook(tmp_path)
     results = check_notebook(path)
-    assert [(r.number, r.cell, r.status) for r in results] == [
-        (1, 3, "correct"), (2, 4, "not yet"), (3, 6, "error"), (4, 7, "not done"),
-        (5, 8, "no verdict"), (6, 9, "correct")]
+    assert [(r.number, r.cell, r.status) for r in results] == [   # cells numbered from 1
+        (1, 4, "correct"), (2, 5, "not yet"), (3, 7, "error"), (4, 8, "not done"),
+        (5, 9, "no verdict"), (6, 10, "correct")]
     assert results[1].detail == "[not yet] two: got 3\n  hint: add one more"
     assert results[2].detail.startswith("NameError")
     assert results[5].detail == "[correct] two: got 2\n[correct] two: got 2"
@@ -229,7 +232,7 @@ def test_cli_export_and_check(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     assert capsys.readouterr().out.splitlines()[-1] == "total: 1/1 exercises correct"
     assert main(["exercises", "check", str(tmp_path / "student")]) == 1
     out = capsys.readouterr().out.splitlines()
-    assert out[:2] == ["t.ipynb", "  exercise 1 (cell 1): not done"]
+    assert out[:2] == [str(tmp_path / "student" / "t.ipynb"), "  Exercise 1, cell 2: not done"]
     assert out[-1] == "total: 0/1 exercises correct"
 
 
@@ -238,9 +241,127 @@ def test_cli_bad_marker_exits_1_naming_it(tmp_path: Path,
     path = _write(tmp_path, "bad.ipynb", [nbformat.v4.new_code_cell(BEGIN)])
     assert main(["exercises", "export", str(path), str(tmp_path / "out")]) == 1
     assert capsys.readouterr().err.startswith(
-        "fest exercises export: error: bad.ipynb, cell 0, line 1: BEGIN SOLUTION is not closed")
+        "fest exercises export: error: bad.ipynb, cell 1, line 1: BEGIN SOLUTION is not closed")
 
 
 def test_cli_not_a_notebook(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["exercises", "check", str(tmp_path)]) == 2  # usage: not a notebook
     assert "is not a notebook" in capsys.readouterr().err
+
+
+def test_check_names_exercises_by_title_and_keeps_same_named_notebooks_apart(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    cells = [nbformat.v4.new_code_cell("from fest.teaching.exercises import Verdict\n"
+                                       "def check_one(x):\n"
+                                       "    return Verdict('one', x == 1, 'ok')"),
+             nbformat.v4.new_markdown_cell("**Exercise 1 (the number one).** Write one."),
+             nbformat.v4.new_code_cell(f"{BEGIN}\nx = 1\n{END}\ncheck_one(x)",
+                                       metadata={"nbgrader": {"points": 3}})]
+    teacher = _write(tmp_path / "teacher", "t.ipynb", cells)
+    assert main(["exercises", "export", str(teacher), str(tmp_path / "student")]) == 0
+    capsys.readouterr()
+    student = tmp_path / "student" / "t.ipynb"
+    results = check_notebook(teacher)
+    assert [(r.title, r.points, r.cell) for r in results] == [
+        ("Exercise 1 (the number one)", 3.0, 3)]
+    assert main(["exercises", "check", str(teacher), str(student)]) == 1
+    out = capsys.readouterr()
+    assert out.out.splitlines() == [
+        str(teacher), "  Exercise 1 (the number one), cell 3: correct", "    [correct] one: ok",
+        "  score: 1/1",
+        str(student), "  Exercise 1 (the number one), cell 3: not done",
+        "    NotImplementedError: the exercise is not answered yet", "  score: 0/1",
+        "total: 1/2 exercises correct"]
+    assert "WARNING" not in out.err   # no kernel warning (IPC transport)
+
+
+def _answer(path: Path, old: str, new: str) -> None:
+    nb = nbformat.read(path, as_version=4)
+    for cell in nb.cells:
+        cell.source = cell.source.replace(old, new)
+    nbformat.write(nb, path)
+
+
+def test_export_refuses_to_replace_a_students_work_unless_forced(tmp_path: Path) -> None:
+    teacher = _write(tmp_path / "teacher", "t.ipynb",
+                     [nbformat.v4.new_code_cell(f"{BEGIN}\nx = 1\n{END}")])
+    out = tmp_path / "student"
+    export(teacher, out)
+    export(teacher, out)                     # an untouched copy is replaced silently
+    _answer(out / "t.ipynb", classroom.STUB, "x = 1")
+    answered = (out / "t.ipynb").read_bytes()
+    with pytest.raises(classroom.UsageError, match=r"t.ipynb .*differ.*--force"):
+        export(teacher, out)
+    assert (out / "t.ipynb").read_bytes() == answered
+    assert main(["exercises", "export", str(teacher), str(out)]) == 2
+    assert (out / "t.ipynb").read_bytes() == answered
+    assert main(["exercises", "export", "--force", str(teacher), str(out)]) == 0
+    assert classroom.STUB in nbformat.read(out / "t.ipynb", as_version=4).cells[0].source
+
+
+def _git(folder: Path, *args: str) -> None:
+    subprocess.run(["git", "-C", str(folder), *args], check=True, capture_output=True)
+
+
+@pytest.mark.skipif(shutil.which("git") is None, reason="git is not installed")
+def test_export_refuses_a_folder_of_a_repository_unless_ignored(tmp_path: Path) -> None:
+    teacher = _write(tmp_path / "teacher", "t.ipynb",
+                     [nbformat.v4.new_code_cell(f"{BEGIN}\nx = 1\n{END}")])
+    repo = tmp_path / "repo"
+    repo.mkdir()
+    _git(repo, "init", "-q")
+    with pytest.raises(classroom.UsageError, match="inside the git repository"):
+        export(teacher, repo / "student")
+    assert not (repo / "student").exists()
+    (repo / ".gitignore").write_text("/student/\n")
+    assert export(teacher, repo / "student") == [repo / "student" / "t.ipynb"]
+    with pytest.raises(classroom.UsageError, match="does not ignore it"):
+        export(teacher, repo / "elsewhere" / "deep")
+
+
+def test_this_repository_ignores_student() -> None:
+    root = NOTEBOOK_DIR.parent
+    if shutil.which("git") is None or not (root / ".git").exists():
+        pytest.skip("not a git checkout")
+    classroom.check_outside_repository(root / "student")   # does not raise
+    with pytest.raises(classroom.UsageError):
+        classroom.check_outside_repository(root / "notebooks" / "student")
+
+
+def test_grade_writes_a_gradebook_with_right_not_yet_and_missing(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    cells = [nbformat.v4.new_code_cell("from fest.teaching.exercises import Verdict\n"
+                                       "def check_one(x):\n"
+                                       "    return Verdict('one', x == 1, 'ok', 'count again')"),
+             nbformat.v4.new_markdown_cell("**Exercise 1 (one).**"),
+             nbformat.v4.new_code_cell(f"{BEGIN}\nx = 1\n{END}\ncheck_one(x)",
+                                       metadata={"nbgrader": {"points": 2}}),
+             nbformat.v4.new_markdown_cell("**Exercise 2 (one again).**"),
+             nbformat.v4.new_code_cell(f"{BEGIN}\ny = 1\n{END}\ncheck_one(y)")]
+    teacher = _write(tmp_path / "teacher", "t.ipynb", cells)
+    submissions = tmp_path / "submissions"
+    for student in ("ana", "bo"):
+        export(teacher, submissions / student)
+    _answer(submissions / "ana" / "t.ipynb", classroom.STUB, "x = y = 1")  # both right
+    nb = nbformat.read(submissions / "bo" / "t.ipynb", as_version=4)
+    nb.cells[2].source = nb.cells[2].source.replace(classroom.STUB, "x = 2")  # wrong
+    nbformat.write(nb, submissions / "bo" / "t.ipynb")
+    _write(submissions / "cy", "other.ipynb", [nbformat.v4.new_markdown_cell("no exercise")])
+    assert main(["exercises", "grade", str(submissions)]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[:4] == ["student  correct  points", "ana      2/2      3/3",
+                       "bo       0/2      0/3", "cy       0/2      0/3"]
+    with open(submissions / "gradebook.csv", newline="") as file:
+        rows = list(csv.DictReader(file))
+    assert [(r["student"], r["exercise"], r["verdict"], r["points"], r["possible"])
+            for r in rows] == [
+        ("ana", "1", "correct", "2.0", "2.0"), ("ana", "2", "correct", "1.0", "1.0"),
+        ("bo", "1", "not yet", "0.0", "2.0"), ("bo", "2", "not done", "0.0", "1.0"),
+        ("cy", "1", "missing", "0.0", "2.0"), ("cy", "2", "missing", "0.0", "1.0")]
+    assert {r["title"] for r in rows} == {"Exercise 1 (one)", "Exercise 2 (one again)"}
+
+
+def test_grade_refuses_a_folder_without_students(tmp_path: Path,
+                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["exercises", "grade", str(tmp_path)]) == 2
+    assert "no student folder" in capsys.readouterr().err

@@ -1,4 +1,4 @@
-"""Student copies of the notebooks and their scores (``fest exercises export`` / ``check``).
+"""Student copies of the notebooks and their scores (``fest exercises export|check|grade``).
 
 The committed notebooks are the teacher's copies: each exercise's answer sits between nbgrader's
 markers, in code cells only::
@@ -12,6 +12,10 @@ and ``### BEGIN HIDDEN TESTS`` / ``### END HIDDEN TESTS`` enclose checks a stude
 ``NotImplementedError`` (at the indentation of its ``BEGIN`` line, so a stub inside a ``def``
 is valid Python), a hidden-test region disappears, and outputs and execution counts are
 cleared. A student copy has no markers left, so exporting it again changes nothing.
+:func:`export` refuses a folder inside a git repository unless git ignores it (the student
+copies would be linted and tested as the project's own files; ``student/`` is ignored in this
+repository), and refuses to replace a copy whose cells differ from a fresh export (a student's
+answers) unless ``force=True``.
 
 An *exercise* is a code cell that calls a ``check_*`` function of :mod:`fest.teaching.exercises`; it
 shows a :class:`~fest.teaching.exercises.Verdict`, whose repr starts with ``[correct]`` or ``[not
@@ -20,37 +24,52 @@ yet]``.
 up to and including the last exercise, except cells tagged ``slow`` (the tag is for cells no
 exercise depends on: long experiments). Everything an exercise uses is defined above it, so
 this rule needs no dependency analysis; a cell that raises does not stop the run, so every
-exercise gets a score.
+exercise gets a score. :func:`grade` scores a folder of submissions, one folder per student,
+into a gradebook (:func:`write_gradebook`, :func:`format_summary`).
+
+Cells are numbered from 1 in every message, counting markdown cells too, as JupyterLab's
+status bar does ("Cell 3 of 40").
 """
 
 from __future__ import annotations
 
+import csv
+import os
 import re
+import shutil
+import subprocess
+import tempfile
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import nbformat
+from jupyter_client.manager import KernelManager
 from nbclient import NotebookClient
 
-from fest.errors import InvalidNotebookError
+from fest.errors import InvalidNotebookError, UsageError
 
 __all__ = [
     "KERNELSPEC",
     "SKIP_TAG",
     "STUB",
     "ExerciseResult",
+    "GradeRow",
     "InvalidNotebookError",
     "check_notebook",
+    "check_outside_repository",
     "clean_metadata",
     "exercise_cells",
     "export",
     "format_report",
+    "format_summary",
+    "grade",
     "notebook_paths",
     "outcome",
     "read_notebook",
     "student_notebook",
     "student_source",
+    "write_gradebook",
 ]
 
 #: The kernelspec written into every notebook this project writes.
@@ -67,6 +86,7 @@ _MARKER = re.compile(r"^(?P<indent>[ \t]*)### (?P<edge>BEGIN|END) (?P<kind>SOLUT
 _MENTION = re.compile(r"\b(BEGIN|END)\s+(SOLUTION|HIDDEN\s+TESTS)\b")
 _CHECK_CALL = re.compile(r"^(?![ \t]*def\s)[^#\n]*\bcheck_\w+\s*\(", re.MULTILINE)
 _VERDICT = re.compile(r"^\[(correct|not yet)\] ", re.MULTILINE)
+_TITLE = re.compile(r"\*\*(Exercise[^*]*?)\.?\*\*")
 
 
 def student_source(source: str, where: str = "cell") -> str:
@@ -164,7 +184,7 @@ def student_notebook(nb: nbformat.NotebookNode, name: str = "notebook"
     Raises
     ------
     InvalidNotebookError
-        As :func:`student_source`, naming ``name`` and the cell index (from 0).
+        As :func:`student_source`, naming ``name`` and the cell number (from 1).
 
     Examples
     --------
@@ -177,7 +197,7 @@ def student_notebook(nb: nbformat.NotebookNode, name: str = "notebook"
     """
     student = nbformat.from_dict(nb)
     for index, cell in enumerate(student.cells):
-        where = f"{name}, cell {index}"
+        where = f"{name}, cell {index + 1}"
         if cell.cell_type == "code":
             cell.source = student_source(cell.source, where)
             cell.outputs = []
@@ -237,18 +257,58 @@ def notebook_paths(source: Path) -> list[Path]:
     return paths
 
 
-def export(source: Path, out: Path) -> list[Path]:
+def check_outside_repository(out: Path) -> None:
+    """Refuse a folder inside a git work tree that git does not ignore.
+
+    Student copies in the project's tree would be linted, tested and committed as the
+    project's own files. A folder outside any repository, or one that ``git check-ignore``
+    reports as ignored, is accepted; so is any folder when git is not installed.
+
+    Raises
+    ------
+    UsageError
+        If ``out`` is inside a git work tree and not ignored.
+    """
+    existing = out.resolve()
+    while not existing.exists() and existing != existing.parent:
+        existing = existing.parent
+    if shutil.which("git") is None or not existing.is_dir():
+        return
+    top = subprocess.run(["git", "-C", str(existing), "rev-parse", "--show-toplevel"],
+                         capture_output=True, text=True, check=False)
+    if top.returncode != 0:
+        return
+    probe = out.resolve() / "notebook.ipynb"   # ignore rules apply to the files it will hold
+    ignored = subprocess.run(["git", "-C", top.stdout.strip(), "check-ignore", "-q", "--no-index",
+                              str(probe)], capture_output=True, check=False).returncode == 0
+    if not ignored:
+        raise UsageError(
+            f"output folder {str(out)!r} is inside the git repository {top.stdout.strip()!r} "
+            "and git does not ignore it: the student copies would be linted and tested as the "
+            "project's files. Choose a folder outside the repository or a git-ignored one "
+            "(student/ is ignored in fest's), or add it to .gitignore")
+
+
+def _cells(nb: nbformat.NotebookNode) -> list[tuple[str, str]]:
+    return [(cell.cell_type, cell.source) for cell in nb.cells]
+
+
+def export(source: Path, out: Path, force: bool = False) -> list[Path]:
     """Write the student copy of each notebook at ``source`` into the folder ``out``.
 
-    Every notebook is converted before any file is written, so a bad marker anywhere
-    leaves ``out`` untouched.
+    Every notebook is converted, and every refusal checked, before any file is written, so
+    a bad marker or a refused copy anywhere leaves ``out`` untouched.
 
     Parameters
     ----------
     source : Path
         A notebook or a folder of notebooks (``*.ipynb``, not recursive).
     out : Path
-        Folder of the student copies (created), not the folder of ``source``.
+        Folder of the student copies (created), not the folder of ``source``, and outside
+        any git work tree unless git ignores it (:func:`check_outside_repository`).
+    force : bool
+        Replace copies in ``out`` whose cells differ from a fresh export (a student's work).
+        Copies equal to a fresh export (outputs aside) are always replaced.
 
     Returns
     -------
@@ -261,18 +321,37 @@ def export(source: Path, out: Path) -> list[Path]:
         On a bad marker (see :func:`student_source`), a file that is not a notebook
         (:func:`read_notebook`), or if ``out`` is the source folder (that would overwrite the
         teacher's copies).
+    UsageError
+        If ``out`` is in a git work tree and not ignored, or (without ``force``) a copy in
+        ``out`` differs from a fresh export; the message names the files.
     """
     paths = notebook_paths(source)
     if out.resolve() == paths[0].parent.resolve():
         raise InvalidNotebookError(f"output folder {str(out)!r} is the folder of the teacher's "
                                    "notebooks; choose another one")
+    check_outside_repository(out)
     students = [student_notebook(read_notebook(p), p.name) for p in paths]
+    if not force:
+        changed = [p.name for p, nb in zip(paths, students, strict=True)
+                   if (out / p.name).exists() and _differs(out / p.name, nb)]
+        if changed:
+            raise UsageError(
+                f"{', '.join(changed)} in {str(out)!r} differ from a fresh export (a "
+                "student's answers?) and would be replaced; copy them elsewhere, or pass "
+                "--force (force=True) to replace them")
     out.mkdir(parents=True, exist_ok=True)
     written = []
     for path, nb in zip(paths, students, strict=True):
         nbformat.write(nb, out / path.name)
         written.append(out / path.name)
     return written
+
+
+def _differs(path: Path, fresh: nbformat.NotebookNode) -> bool:
+    try:
+        return _cells(read_notebook(path)) != _cells(fresh)
+    except InvalidNotebookError:
+        return True
 
 
 def exercise_cells(nb: nbformat.NotebookNode) -> list[int]:
@@ -301,17 +380,22 @@ class ExerciseResult:
     Attributes
     ----------
     notebook : str
-        File name.
+        The notebook's path, as given to :func:`check_notebook`.
     number : int
         1 for the notebook's first exercise cell, and so on.
     cell : int
-        Index of the cell in the notebook (from 0).
+        Number of the cell in the notebook (from 1, markdown cells counted).
     status : str
         ``"correct"``, ``"not yet"`` (a verdict says wrong), ``"not done"`` (the cell raised
         ``NotImplementedError``: the stub is still there), ``"error"`` (it raised anything
         else) or ``"no verdict"`` (it ran but showed none: the check is not its last line).
     detail : str
         The verdicts shown, or the exception.
+    title : str
+        The exercise's bold title in the markdown above it (``"Exercise 2 (greedy
+        policy)"``), or ``"Exercise N"``.
+    points : float
+        Points of the exercise: its cell's nbgrader ``points``, else 1.
     """
 
     notebook: str
@@ -319,6 +403,8 @@ class ExerciseResult:
     cell: int
     status: str
     detail: str
+    title: str = ""
+    points: float = 1.0
 
     @property
     def passed(self) -> bool:
@@ -385,12 +471,32 @@ def check_notebook(path: Path, timeout: int = 120) -> list[ExerciseResult]:
            and (i in exercises or SKIP_TAG not in cell.metadata.get("tags", ()))]
     copy = nbformat.v4.new_notebook(metadata=nb.metadata,
                                     cells=[nbformat.from_dict(nb.cells[i]) for i in run])
-    NotebookClient(copy, kernel_name="python3", timeout=timeout, allow_errors=True,
-                   interrupt_on_timeout=True, record_timing=False,
-                   resources={"metadata": {"path": str(path.resolve().parent)}}).execute()
+    # IPC sockets in a private folder: no TCP warning from the kernel, nothing left behind
+    with tempfile.TemporaryDirectory(prefix="fest-kernel-") as sockets:
+        km = KernelManager(kernel_name="python3", transport="ipc",
+                           ip=os.path.join(sockets, "kernel"))
+        NotebookClient(copy, km=km, timeout=timeout, allow_errors=True,
+                       interrupt_on_timeout=True, record_timing=False,
+                       resources={"metadata": {"path": str(path.resolve().parent)}}).execute()
     outputs = dict(zip(run, (cell.outputs for cell in copy.cells), strict=True))
-    return [ExerciseResult(path.name, number, cell, *outcome(outputs.get(cell, [])))
+    return [ExerciseResult(str(path), number, cell + 1, *outcome(outputs.get(cell, [])),
+                           title=_title(nb, cell, number), points=_points(nb.cells[cell]))
             for number, cell in enumerate(exercises, start=1)]
+
+
+def _title(nb: nbformat.NotebookNode, index: int, number: int) -> str:
+    """The bold ``**Exercise ...**`` of the nearest markdown cell above cell ``index``."""
+    for cell in reversed(nb.cells[:index]):
+        if cell.cell_type == "markdown":
+            found = _TITLE.findall(cell.source)
+            if found:
+                return " ".join(found[-1].split())
+    return f"Exercise {number}"
+
+
+def _points(cell: nbformat.NotebookNode) -> float:
+    points = cell.metadata.get("nbgrader", {}).get("points", 1)
+    return float(points)
 
 
 def format_report(results: Sequence[ExerciseResult]) -> str:
@@ -398,12 +504,13 @@ def format_report(results: Sequence[ExerciseResult]) -> str:
 
     Examples
     --------
-    >>> print(format_report([ExerciseResult("a.ipynb", 1, 4, "correct", "[correct] x: ok"),
-    ...                      ExerciseResult("a.ipynb", 2, 6, "not done", "NotImplementedError")]))
+    >>> print(format_report([
+    ...     ExerciseResult("a.ipynb", 1, 4, "correct", "[correct] x: ok", "Exercise 1 (x)"),
+    ...     ExerciseResult("a.ipynb", 2, 6, "not done", "NotImplementedError")]))
     a.ipynb
-      exercise 1 (cell 4): correct
+      Exercise 1 (x), cell 4: correct
         [correct] x: ok
-      exercise 2 (cell 6): not done
+      exercise 2, cell 6: not done
         NotImplementedError
       score: 1/2
     total: 1/2 exercises correct
@@ -414,8 +521,115 @@ def format_report(results: Sequence[ExerciseResult]) -> str:
         mine = [r for r in results if r.notebook == notebook]
         lines.append(notebook)
         for r in mine:
-            lines.append(f"  exercise {r.number} (cell {r.cell}): {r.status}")
+            lines.append(f"  {r.title or f'exercise {r.number}'}, cell {r.cell}: {r.status}")
             lines += [f"    {line}" for line in r.detail.splitlines()]
         lines.append(f"  score: {sum(r.passed for r in mine)}/{len(mine)}")
     lines.append(f"total: {sum(r.passed for r in results)}/{len(results)} exercises correct")
     return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class GradeRow:
+    """One line of a gradebook: one exercise of one student's notebook.
+
+    Attributes
+    ----------
+    student : str
+        The name of the student's folder.
+    notebook : str
+        The notebook's file name.
+    exercise : int
+        Its number in the notebook (1 for the first).
+    title : str
+        As :attr:`ExerciseResult.title`.
+    verdict : str
+        As :attr:`ExerciseResult.status`; a notebook missing from a student's folder gives
+        ``"missing"`` for each exercise the other students' copies have.
+    points : float
+        Points earned: the exercise's points when the verdict is ``"correct"``, else 0.
+    possible : float
+        The exercise's points.
+    """
+
+    student: str
+    notebook: str
+    exercise: int
+    title: str
+    verdict: str
+    points: float
+    possible: float
+
+
+def grade(submissions: Path, timeout: int = 120) -> list[GradeRow]:
+    """Score every student's notebooks: one sub-folder of ``submissions`` per student.
+
+    Each ``*.ipynb`` of each sub-folder is run by :func:`check_notebook`. A notebook that
+    some students handed in and others did not counts as ``"missing"`` for the others, one
+    row per exercise, so every student has the same rows.
+
+    Raises
+    ------
+    InvalidNotebookError
+        If ``submissions`` holds no sub-folder with a notebook.
+    """
+    students = sorted(p for p in Path(submissions).iterdir()
+                      if p.is_dir() and not p.name.startswith(".") and any(p.glob("*.ipynb")))
+    if not students:
+        raise InvalidNotebookError(f"{str(submissions)!r} holds no student folder with a "
+                                   "notebook; expected SUBMISSIONS/STUDENT/NOTEBOOK.ipynb")
+    scored = {student.name: {path.name: check_notebook(path, timeout)
+                             for path in sorted(student.glob("*.ipynb"))}
+              for student in students}
+    exercises: dict[str, list[ExerciseResult]] = {}
+    for notebooks in scored.values():
+        for name, results in notebooks.items():
+            if len(results) > len(exercises.get(name, [])):
+                exercises[name] = results
+    rows = []
+    for student, notebooks in scored.items():
+        for name in sorted(exercises):
+            for r in notebooks.get(name) or [
+                    ExerciseResult(name, e.number, e.cell, "missing", "", e.title, e.points)
+                    for e in exercises[name]]:
+                rows.append(GradeRow(student, name, r.number, r.title, r.status,
+                                     r.points if r.passed else 0.0, r.points))
+    return rows
+
+
+def write_gradebook(rows: Sequence[GradeRow], path: Path) -> None:
+    """Write the rows as CSV: student, notebook, exercise, title, verdict, points, possible."""
+    fields = ["student", "notebook", "exercise", "title", "verdict", "points", "possible"]
+    with open(path, "w", newline="", encoding="utf-8") as file:
+        writer = csv.writer(file)
+        writer.writerow(fields)
+        for row in rows:
+            writer.writerow([getattr(row, f) for f in fields])
+
+
+def format_summary(rows: Sequence[GradeRow]) -> str:
+    """One line per student: exercises correct and points, as a text table.
+
+    Examples
+    --------
+    >>> print(format_summary([GradeRow("ana", "a.ipynb", 1, "Exercise 1", "correct", 2, 2),
+    ...                       GradeRow("ana", "a.ipynb", 2, "Exercise 2", "not yet", 0, 1),
+    ...                       GradeRow("bo", "a.ipynb", 1, "Exercise 1", "missing", 0, 2),
+    ...                       GradeRow("bo", "a.ipynb", 2, "Exercise 2", "correct", 1, 1)]))
+    student  correct  points
+    ana      1/2      2/3
+    bo       1/2      1/3
+    """
+    table = [("student", "correct", "points")]
+    for student in dict.fromkeys(r.student for r in rows):
+        mine = [r for r in rows if r.student == student]
+        correct = sum(r.verdict == "correct" for r in mine)
+        table.append((student, f"{correct}/{len(mine)}",
+                      f"{_number(sum(r.points for r in mine))}/"
+                      f"{_number(sum(r.possible for r in mine))}"))
+    widths = [max(len(line[k]) for line in table) for k in range(3)]
+    return "\n".join("  ".join(cell.ljust(w) for cell, w in zip(line, widths, strict=True)).rstrip()
+                     for line in table)
+
+
+def _number(x: float) -> str:
+    return f"{x:g}"
