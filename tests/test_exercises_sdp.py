@@ -6,6 +6,9 @@ leaves; Regress: each CPT leaf replaced by the discounted expectation of V), not
 fest.models.sdp, which is what the checks compare against.
 """
 
+import pytest
+
+from fest.errors import InvalidSettingsError
 from fest.models.tree import Tree
 from fest.teaching import exercises as ex
 
@@ -137,3 +140,11 @@ def test_regress_one_bad_answers_give_a_verdict():
         lambda V, cpt, g: Tree.node(V.variable, dict(V.branches), time="t+1"))
     assert not late and "give next_state" in late.message
     assert "current state only" in late.hint
+
+
+@pytest.mark.parametrize("check", [ex.check_merge_max, ex.check_regress_one,
+                                   ex.check_bellman_backup])
+@pytest.mark.parametrize("n_cases", [0, -1])
+def test_no_cases_is_refused_not_passed(check, n_cases):
+    with pytest.raises(InvalidSettingsError, match="n_cases"):
+        check(lambda *args: args[0], n_cases=n_cases)

@@ -182,6 +182,24 @@ def test_operations_refuse_bad_input():
     late = Tree.node(HOC, {False: Tree.leaf(False), True: Tree.leaf(True)}, time="t+1")
     with pytest.raises(InvalidModelError, match="tests \\['HOC'\\] at t\\+1"):
         structured_value_iteration(env.fmdp, terminal=late)
+    # leaves of the wrong kind and arguments that are not trees are named, never guessed
+    with pytest.raises(InvalidModelError, match="holds 'no'; expected True or False"):
+        structured_value_iteration(env.fmdp, terminal=Tree.leaf("no"))
+    with pytest.raises(InvalidModelError, match="holds 1; expected True or False"):
+        structured_policy_iteration(env.fmdp, valid=Tree.leaf(1))
+    with pytest.raises(InvalidModelError, match="holds 'x'; expected a finite number"):
+        regress(Tree.leaf("x"), env.fmdp, "Move")
+    with pytest.raises(InvalidModelError, match="holds 'x'; expected a finite number"):
+        argmax_merge({"a": Tree.leaf("x")})
+    with pytest.raises(InvalidModelError, match="holds 'x'; expected a finite number"):
+        merge(Tree.leaf("x"), Tree.leaf(1.0), "max")
+    for call in (lambda: merge(1.0, Tree.leaf(1.0)), lambda: simplify([1]),
+                 lambda: regress({"A": 1}, env.fmdp, "Move"), lambda: prime(None),
+                 lambda: argmax_merge({"a": 2.0})):
+        with pytest.raises(InvalidModelError, match="expected a Tree"):
+            call()
+    with pytest.raises(InvalidModelError, match="needs a mapping"):
+        argmax_merge([Tree.leaf(1.0)])
 
 
 # -- SVI and SPI against flat DP -----------------------------------------------------------
@@ -253,11 +271,44 @@ def test_leaves_are_at_least_the_distinct_optimal_values(name):
     distinct = len(np.unique(live.round(6)))
     nodes, leaves = structured_value_iteration(env.fmdp).sizes()["value"]
     assert leaves >= distinct and nodes >= leaves
+    if name == "coffee":      # structure: far fewer leaves than states
+        assert 3 * leaves <= mdp.n_states
+
+
+@pytest.mark.parametrize("name", ["room", "taxi"])
+def test_combinations_that_are_not_states_are_dont_care(name):
+    """The valid tree masks them: 0, no action, and no part in the residual."""
+    env = fest.make(name)
+    mdp = env.to_mdp()
+    sol = structured_value_iteration(env.fmdp, theta=THETA)
+    flat = value_iteration(mdp, theta=THETA)
+    assert sol.iterations == flat.iterations
+    np.testing.assert_allclose(sol.deltas, flat.deltas, rtol=0, atol=1e-9)
+    valid = set(env.valid_states())
+    invalid = [s for s in itertools.product(*(range(len(v)) for v in env.variables))
+               if s not in valid]
+    assert invalid
+    for s in invalid:
+        assert sol.value.evaluate(s, env.variables) == 0.0
+        assert sol.policy.evaluate(s, env.variables) == ()
+    # without the valid tree every combination is swept: the same values on the states
+    swept = structured_value_iteration(env.fmdp, theta=THETA, valid=Tree.leaf(True))
+    np.testing.assert_allclose(tree_values(swept.value, env), tree_values(sol.value, env),
+                               rtol=0, atol=THETA * mdp.gamma / (1 - mdp.gamma))
+
+
+def test_room_without_discount_converges_as_flat_value_iteration():
+    env = fest.make("room", gamma=1.0)
+    flat = value_iteration(env.to_mdp(), theta=THETA)
+    sol = structured_value_iteration(env.fmdp, theta=THETA, max_iterations=1000)
+    assert flat.converged and sol.converged and sol.iterations == flat.iterations
+    np.testing.assert_allclose(tree_values(sol.value, env), flat.values, rtol=0, atol=1e-6)
 
 
 def test_distractors_give_the_same_trees_for_every_k():
     taxi = fest.make("taxi")
     base = structured_value_iteration(taxi.fmdp)
+    base_spi = structured_policy_iteration(taxi.fmdp)
     base_states = taxi.valid_states()
     names = {"Dest", "Pass", "x", "y"}
     for k in (0, 2, 8, 32, 128):
@@ -267,6 +318,10 @@ def test_distractors_give_the_same_trees_for_every_k():
         assert {v.name for v in sol.policy.tested_variables()} <= names
         assert sol.value == base.value and sol.policy == base.policy
         assert sol.iterations == base.iterations
+        if k == 128:              # SPI too
+            spi = structured_policy_iteration(env.fmdp)
+            assert {v.name for v in spi.policy.tested_variables()} <= names
+            assert spi.policy == base_spi.policy and spi.value == base_spi.value
         bits = tuple(np.random.default_rng(k).integers(0, 2, k).tolist())
         for s in base_states[::7]:
             assert sol.value.evaluate(s + bits, env.variables) == \

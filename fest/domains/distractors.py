@@ -159,7 +159,9 @@ class DistractorsEnv(FactoredEnv):
             [*bm.variables, *extra], bm.actions, dbns, dict(zip(bm.actions, bm.rewards,
                                                                 strict=True)),
             bm.gamma, terminal=bm.terminal_tree,   # the base part decides
-            initial=self._initial_pairs, valid=lambda obs: bm.is_valid(obs[:n]))
+            initial=self._initial_pairs,
+            valid=bm.valid_tree if bm.valid_tree is not None
+            else lambda obs: bm.is_valid(obs[:n]))
         super().__init__(fmdp, "distractors", {"base": base, "k": self.k, "flip": flip,
                                                "base_options": dict(base_options or {})})
 

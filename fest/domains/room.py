@@ -105,9 +105,9 @@ class RoomEnv(FactoredEnv):
             [x, y], lambda s: goal_r if (s["x"], s["y"]) == (SIZE, SIZE) else step_r,
             time="t+1")
         done = Tree.from_function([x, y], lambda s: (s["x"], s["y"]) == (SIZE, SIZE))
+        cells = Tree.from_function([x, y], lambda s: self.is_open(s["x"], s["y"]))
         fmdp = FactoredMDP([x, y], list(MOVES), dbns, reward, gamma, terminal=done,
-                           initial=[((0, 0), 1.0)],
-                           valid=lambda obs: self.is_open(obs[0] + 1, obs[1] + 1))
+                           initial=[((0, 0), 1.0)], valid=cells)
         super().__init__(fmdp, "room", {"door": door, "wall": wall, "success": success,
                                         "slip": slip, "step_reward": step_reward,
                                         "goal_reward": goal_reward, "gamma": gamma})

@@ -240,8 +240,10 @@ def _taxi_model(position: list[Variable], cell_of: Callable[[dict], tuple[int, i
     start_obs = (Dest.index(passenger), Pass.index(passenger),
                  *(v.index(labels_of(start)[v.name]) for v in position))
     done = Tree.from_function([Pass], lambda s: s["Pass"] == destination)   # delivered
+    states = Tree.from_function(variables, lambda s: valid(
+        tuple(v.index(s[v.name]) for v in variables)))
     fmdp = FactoredMDP(variables, list(ACTIONS), dbns, rewards, gamma, terminal=done,
-                       initial=[(start_obs, 1.0)], valid=valid)
+                       initial=[(start_obs, 1.0)], valid=states)
     return fmdp
 
 

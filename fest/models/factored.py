@@ -129,8 +129,11 @@ class FactoredMDP:
         its result checked) on the first read of :attr:`initial`: a model whose start
         distribution is too large to list (many distractors) can still be built, and
         the callable raises ``StateSpaceTooLargeError`` when it is read.
-    valid : callable obs -> bool, optional
-        Excludes documented invalid combinations of values (default: all are valid).
+    valid : callable obs -> bool, or Tree with bool leaves, optional
+        Excludes documented invalid combinations of values (default: all are valid). Given
+        as a tree (or omitted), it is kept as :attr:`valid_tree`: structured dynamic
+        programming then treats the combinations that are not states as don't-care; a
+        callable leaves ``valid_tree`` None.
     metadata : mapping, optional
         Facts about the model that are not part of it (e.g. the ``tolerance`` of a SPUDD
         file), kept read-only as :attr:`metadata`.
@@ -168,7 +171,7 @@ class FactoredMDP:
                  terminal: Callable[[Obs], bool] | Tree,
                  initial: Sequence[tuple[Sequence[int], float]]
                  | Callable[[], Sequence[tuple[Sequence[int], float]]],
-                 valid: Callable[[Obs], bool] | None = None,
+                 valid: Callable[[Obs], bool] | Tree | None = None,
                  metadata: Mapping[str, Any] | None = None) -> None:
         self.metadata = types.MappingProxyType(dict(metadata or {}))
         self.variables = tuple(variables)
@@ -207,8 +210,14 @@ class FactoredMDP:
             terminal = lambda s: bool(tree.evaluate(s, self.variables))  # noqa: E731
         if not callable(terminal):
             raise InvalidModelError(f"terminal must be a callable or a Tree, got {terminal!r}")
+        self.valid_tree = Tree.leaf(True) if valid is None else (
+            valid if isinstance(valid, Tree) else None)
+        if isinstance(valid, Tree):
+            self._check_tree_variables(valid, "the valid tree")
+            valid_tree = valid
+            valid = lambda s: bool(valid_tree.evaluate(s, self.variables))  # noqa: E731
         if valid is not None and not callable(valid):
-            raise InvalidModelError(f"valid must be a callable or None, got {valid!r}")
+            raise InvalidModelError(f"valid must be a callable, a Tree or None, got {valid!r}")
         self._terminal_fn = terminal
         self._valid_fn = valid
         self._terminal_memo: dict[Obs, bool] = {}

@@ -45,6 +45,8 @@ from collections.abc import Callable, Hashable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from fest.checks import check_int, is_real
 from fest.errors import InvalidMDPError, InvalidModelError, UnknownNameError
 from fest.models.factored import FactoredMDP
@@ -89,14 +91,16 @@ class TreeSolution:
     ----------
     value : Tree
         V as a tree over the current state (float leaves); ``value.evaluate(state,
-        variables)`` reads V(s). Terminal states have value 0. At invalid combinations of
-        values (room's wall cells, taxi's impossible pairs) the leaf means nothing.
+        variables)`` reads V(s). Terminal states have value 0, and so have the combinations
+        of values that are not states (room's wall cells, taxi's impossible pairs) when the
+        model gives its valid states as a tree (``fmdp.valid_tree``): they are don't-care.
     policy : Tree
         Leaves are tuples of action names in action order: every action of largest Q
         within ``tie_tolerance`` (SVI), or the one action of the policy (SPI). Terminal
-        states get the empty tuple.
+        states and combinations that are not states get the empty tuple.
     q : mapping {action name: Tree}
-        Q_a = Regress(R_a + gamma * prime(V), a), 0 at terminal states: the last backup.
+        Q_a = Regress(R_a + gamma * prime(V), a), 0 at terminal states and combinations
+        that are not states: the last backup.
     iterations : int
         Sweeps (SVI) or improvement rounds (SPI), as in :mod:`fest.models.dp`.
     converged : bool
@@ -143,6 +147,7 @@ def prime(tree: Tree) -> Tree:
     >>> prime(Tree.node(A, {0: Tree.leaf(0.0), 1: Tree.leaf(1.0)}))
     Tree(A'? {0: Tree.leaf(0), 1: Tree.leaf(1)})
     """
+    _check_tree(tree)
     if tree.is_leaf:
         return tree
     return Tree(variable=tree.variable, time="t+1",
@@ -177,6 +182,7 @@ def simplify(tree: Tree, tolerance: float = LEAF_TOLERANCE) -> Tree:
     >>> simplify(t)
     Tree(A? {0: Tree.leaf(0.3), 1: Tree.leaf(1)})
     """
+    _check_tree(tree)
     ndigits = digits_of(_check_tolerance(tolerance))
 
     def rec(t: Tree, fixed: dict[tuple[str, str], tuple]) -> Tree:
@@ -224,7 +230,8 @@ def merge(first: Tree, second: Tree, op: str | Callable[[Any, Any], Any] = "sum"
     UnknownNameError
         If ``op`` is an unknown name.
     InvalidModelError
-        If the trees test two different variables of one name.
+        If an argument is not a Tree, the trees test two different variables of one name,
+        or a named operator meets a leaf that is not a number.
     InvalidMDPError
         If ``tolerance`` is not in (0, 1).
 
@@ -239,17 +246,19 @@ def merge(first: Tree, second: Tree, op: str | Callable[[Any, Any], Any] = "sum"
     >>> merge(a, a, "difference")
     Tree.leaf(0)
     """
+    _check_tree(first)
+    _check_tree(second)
     if isinstance(op, str):
         if op not in _OPERATORS:
             raise UnknownNameError(f"merge: unknown operator {op!r}; expected one of "
                                    f"{sorted(_OPERATORS)} or a callable")
-        fn = _OPERATORS[op]
+        fn, leaf = _OPERATORS[op], _number
     elif callable(op):
-        fn = op
+        fn, leaf = op, _number_or_data
     else:
         raise UnknownNameError(f"merge: op must be a name or a callable, got {op!r}")
     forest = Forest(_variables_of(first, second), digits_of(_check_tolerance(tolerance)))
-    nodes = [forest.from_tree(t, _number_or_data) for t in (first, second)]
+    nodes = [forest.from_tree(t, leaf) for t in (first, second)]
     return forest.to_tree(forest.apply(fn, nodes))
 
 
@@ -274,7 +283,7 @@ def argmax_merge(trees: Mapping[str, Tree], tolerance: float = LEAF_TOLERANCE,
     Raises
     ------
     InvalidModelError
-        If ``trees`` is empty.
+        If ``trees`` is not a non-empty mapping of Trees with number leaves.
     InvalidMDPError
         If a tolerance is out of range.
 
@@ -285,12 +294,16 @@ def argmax_merge(trees: Mapping[str, Tree], tolerance: float = LEAF_TOLERANCE,
     >>> argmax_merge({"go": go, "stay": Tree.leaf(0.0)})
     Tree(A? {0: Tree.leaf(('go',)), 1: Tree.leaf(('go', 'stay'))})
     """
+    if not isinstance(trees, Mapping):
+        raise InvalidModelError(f"argmax_merge needs a mapping {{action: Tree}}, got {trees!r}")
     names = list(trees)
     if not names:
         raise InvalidModelError("argmax_merge needs at least one tree")
+    for tree in trees.values():
+        _check_tree(tree)
     tie = _check_tie(tie_tolerance)
     forest = Forest(_variables_of(*trees.values()), digits_of(_check_tolerance(tolerance)))
-    nodes = [forest.from_tree(trees[a], float) for a in names]
+    nodes = [forest.from_tree(trees[a], _number) for a in names]
     best = forest.apply(lambda *q: _best(q, tie), nodes)
     return forest.to_tree(best, lambda acts: tuple(names[a] for a in acts))
 
@@ -322,8 +335,8 @@ def regress(tree: Tree, fmdp: FactoredMDP, action: int | str,
     Raises
     ------
     InvalidModelError
-        If ``tree`` tests a variable that is not one of the model's, or ``fmdp`` is not a
-        FactoredMDP.
+        If ``tree`` is not a Tree with number leaves, tests a variable that is not one of
+        the model's, or ``fmdp`` is not a FactoredMDP.
     InvalidMDPError
         If ``tolerance`` is out of range.
     InvalidActionError, UnknownNameError
@@ -344,10 +357,11 @@ def regress(tree: Tree, fmdp: FactoredMDP, action: int | str,
     Tree.leaf(0.5)
     """
     _check_model(fmdp)
+    _check_tree(tree)
     a = _action_index(fmdp, action)
-    backup = _Backup(fmdp, Tree.leaf(False), _check_tolerance(tolerance))
+    backup = _Backup(fmdp, Tree.leaf(False), Tree.leaf(True), _check_tolerance(tolerance))
     forest = backup.forest
-    node = forest.regress(forest.from_tree(tree, float), lambda i: backup.cpt(a, i))
+    node = forest.regress(forest.from_tree(tree, _number), lambda i: backup.cpt(a, i))
     return forest.to_tree(node)
 
 
@@ -355,16 +369,20 @@ def regress(tree: Tree, fmdp: FactoredMDP, action: int | str,
 def structured_value_iteration(fmdp: FactoredMDP, theta: float = 1e-8,
                                max_iterations: int = 100_000, *,
                                terminal: Tree | None = None,
+                               valid: Tree | None = None,
                                tolerance: float = LEAF_TOLERANCE,
                                tie_tolerance: float = TIE_TOLERANCE) -> TreeSolution:
     """Structured value iteration (SVI; Boutilier, Dearden & Goldszmidt 1995, 2000).
 
     ``V_0 = 0``; each sweep computes ``Q_a = Regress(R_a + gamma * prime(V), a)`` for every
-    action, sets it to 0 on terminal states, and max-merges: ``V <- max_a Q_a``. It stops
-    when the largest change of a sweep (the largest leaf of ``|V_new - V|``) is at most
-    ``theta``, as :func:`fest.models.dp.value_iteration` does; the synchronous sweeps are
-    the same, so on valid states the values equal those of the flat solver sweep for sweep.
-    The policy is greedy in one more backup, keeping every tied action.
+    action, sets it to 0 on terminal states and on the combinations of values that are not
+    states (don't-care: no state moves into one), and max-merges: ``V <- max_a Q_a``. It
+    stops when the largest change of a sweep (the largest leaf of ``|V_new - V|``) is at
+    most ``theta``, as :func:`fest.models.dp.value_iteration` does; the synchronous sweeps
+    are the same, so the values equal those of the flat solver sweep for sweep. Without a
+    tree of the valid states, the combinations that are not states are swept like states
+    and the residual covers them too (docs/ambiguities.md#sdp-stopping). The policy is
+    greedy in one more backup, keeping every tied action.
 
     Parameters
     ----------
@@ -376,6 +394,10 @@ def structured_value_iteration(fmdp: FactoredMDP, theta: float = 1e-8,
     terminal : Tree, optional
         Terminal states as a tree over the current state with bool leaves; default
         ``fmdp.terminal_tree`` (every fest domain has one).
+    valid : Tree, optional
+        The states as a tree over the current state with bool leaves; default
+        ``fmdp.valid_tree`` (every fest domain has one); when that is None (the model's
+        ``valid`` is a callable), every combination is swept.
     tolerance : float
         Float leaves are rounded to ``ceil(-log10(tolerance))`` decimals.
     tie_tolerance : float
@@ -391,7 +413,8 @@ def structured_value_iteration(fmdp: FactoredMDP, theta: float = 1e-8,
         If ``theta <= 0``, ``max_iterations < 1`` or a tolerance is out of range.
     InvalidModelError
         If ``fmdp`` is not a FactoredMDP, or no terminal tree is given and the model has
-        none, or the terminal tree tests the next state.
+        none, or the terminal or valid tree tests the next state or has leaves that are
+        not bool.
 
     Examples
     --------
@@ -404,7 +427,8 @@ def structured_value_iteration(fmdp: FactoredMDP, theta: float = 1e-8,
     [('a2',), ('a4',), ('a3',), ()]
     """
     _check_solver(fmdp, theta, max_iterations)
-    backup = _Backup(fmdp, _terminal_of(fmdp, terminal), _check_tolerance(tolerance))
+    backup = _Backup(fmdp, _terminal_of(fmdp, terminal), _valid_of(fmdp, valid),
+                     _check_tolerance(tolerance))
     tie = _check_tie(tie_tolerance)
     forest = backup.forest
     V = forest.leaf(0.0)
@@ -428,6 +452,7 @@ def structured_value_iteration(fmdp: FactoredMDP, theta: float = 1e-8,
 def structured_policy_iteration(fmdp: FactoredMDP, theta: float = 1e-10,
                                 max_iterations: int = 10_000, max_sweeps: int = 1_000_000, *,
                                 terminal: Tree | None = None,
+                                valid: Tree | None = None,
                                 tolerance: float = LEAF_TOLERANCE,
                                 tie_tolerance: float = TIE_TOLERANCE) -> TreeSolution:
     """Structured policy iteration (SPI; Boutilier, Dearden & Goldszmidt 1995, 2000).
@@ -451,13 +476,14 @@ def structured_policy_iteration(fmdp: FactoredMDP, theta: float = 1e-10,
     max_sweeps : int
         Sweeps allowed in one evaluation (gamma = 1 with a policy that never ends would
         sweep forever); running out ends with ``converged=False``.
-    terminal, tolerance, tie_tolerance
+    terminal, valid, tolerance, tie_tolerance
         As in :func:`structured_value_iteration`.
 
     Returns
     -------
     TreeSolution
-        ``policy`` leaves hold one action each (the empty tuple at terminal states).
+        ``policy`` leaves hold one action each (the empty tuple at terminal states and
+        combinations that are not states).
 
     Raises
     ------
@@ -474,7 +500,8 @@ def structured_policy_iteration(fmdp: FactoredMDP, theta: float = 1e-10,
     """
     _check_solver(fmdp, theta, max_iterations)
     check_int("max_sweeps", max_sweeps, minimum=1, error=InvalidMDPError)
-    backup = _Backup(fmdp, _terminal_of(fmdp, terminal), _check_tolerance(tolerance))
+    backup = _Backup(fmdp, _terminal_of(fmdp, terminal), _valid_of(fmdp, valid),
+                     _check_tolerance(tolerance))
     tie = _check_tie(tie_tolerance)
     forest = backup.forest
     pi, V = forest.leaf(0), forest.leaf(0.0)
@@ -509,13 +536,19 @@ def structured_policy_iteration(fmdp: FactoredMDP, theta: float = 1e-10,
 
 # -- helpers ----------------------------------------------------------------------------
 class _Backup:
-    """The Bellman backup of one model on ordered trees: CPTs, regressed rewards, the mask."""
+    """The Bellman backup of one model on ordered trees: CPTs, regressed rewards, the mask.
 
-    def __init__(self, fmdp: FactoredMDP, terminal: Tree, tolerance: float) -> None:
+    ``terminal`` (the mask) is true on terminal states and on combinations that are not
+    states: Q is 0 there and the policy has no action.
+    """
+
+    def __init__(self, fmdp: FactoredMDP, terminal: Tree, valid: Tree, tolerance: float) -> None:
         self.fmdp = fmdp
         self.forest = forest = Forest(fmdp.variables, digits_of(tolerance))
         self.gamma = fmdp.gamma
-        self.terminal = forest.from_tree(terminal, bool)
+        self.terminal = forest.apply(lambda done, ok: done or not ok,
+                                     [forest.from_tree(terminal, _bool),
+                                      forest.from_tree(valid, _bool)])
         self._cpts: dict[tuple[int, int], Node] = {}
         self._rewards: dict[int, Node] = {}
 
@@ -539,7 +572,7 @@ class _Backup:
         found = self._rewards.get(a)
         if found is None:
             forest = self.forest
-            tree = forest.from_tree(self.fmdp.rewards[a], float)
+            tree = forest.from_tree(self.fmdp.rewards[a], _number)
             found = self._rewards[a] = forest.regress(tree, lambda i: self.cpt(a, i))
         return found
 
@@ -609,6 +642,24 @@ def _number_or_data(data: Any) -> Hashable:
     return float(data) if is_real(data) else data
 
 
+def _number(data: Any) -> float:
+    if not is_real(data) or not math.isfinite(data):
+        raise InvalidModelError(f"a leaf holds {data!r}; expected a finite number")
+    return float(data)
+
+
+def _bool(data: Any) -> bool:
+    if not isinstance(data, (bool, np.bool_)):
+        raise InvalidModelError(f"a leaf of a terminal or valid tree holds {data!r}; "
+                                "expected True or False")
+    return bool(data)
+
+
+def _check_tree(tree: Any) -> None:
+    if not isinstance(tree, Tree):
+        raise InvalidModelError(f"expected a Tree, got {type(tree).__name__}: {tree!r}")
+
+
 def _variables_of(*trees: Tree) -> list[Variable]:
     found: dict[str, Variable] = {}
     for tree in trees:
@@ -626,13 +677,23 @@ def _terminal_of(fmdp: FactoredMDP, terminal: Tree | None) -> Tree:
         raise InvalidModelError(
             "the model's terminal states are a function, not a tree: give terminal= a Tree "
             "over the current state with bool leaves (Tree.leaf(False) when none is terminal)")
-    if not isinstance(terminal, Tree):
-        raise InvalidModelError(f"terminal must be a Tree with bool leaves, got {terminal!r}")
-    late = [v.name for v in terminal.tested_variables("t+1")]
+    return _current_state_tree(terminal, "terminal")
+
+
+def _valid_of(fmdp: FactoredMDP, valid: Tree | None) -> Tree:
+    if valid is None:
+        valid = fmdp.valid_tree if fmdp.valid_tree is not None else Tree.leaf(True)
+    return _current_state_tree(valid, "valid")
+
+
+def _current_state_tree(tree: Any, what: str) -> Tree:
+    if not isinstance(tree, Tree):
+        raise InvalidModelError(f"{what} must be a Tree with bool leaves, got {tree!r}")
+    late = [v.name for v in tree.tested_variables("t+1")]
     if late:
-        raise InvalidModelError(f"the terminal tree tests {late} at t+1; it is a function of "
+        raise InvalidModelError(f"the {what} tree tests {late} at t+1; it is a function of "
                                 "the current state")
-    return terminal
+    return tree
 
 
 def _action_index(fmdp: FactoredMDP, action: int | str) -> int:

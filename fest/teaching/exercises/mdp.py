@@ -6,7 +6,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from fest.checks import is_int
+from fest.checks import check_int, is_int
 from fest.models.dp import policy_evaluation
 from fest.models.mdp import MDP
 from fest.teaching.exercises.base import Verdict, as_float, not_whole
@@ -68,7 +68,7 @@ def check_bellman_backup(backup: Callable[[MDP, np.ndarray, int], float],
     """
     name = "Bellman backup"
     rng = np.random.default_rng(seed + 1)
-    for mdp in _random_mdps(n_cases, seed):
+    for mdp in _random_mdps(check_int("n_cases", n_cases, minimum=1), seed):
         V = rng.normal(size=mdp.n_states).round(2)
         V[mdp.terminal] = 0.0
         Q = mdp.q_values(V)

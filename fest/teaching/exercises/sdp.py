@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 
+from fest.checks import check_int
 from fest.models.factored import ActionDBN, FactoredMDP
 from fest.models.sdp import merge, prime, regress
 from fest.models.tree import Tree, Variable
@@ -139,7 +140,7 @@ def check_merge_max(merge_max: Callable[[Tree, Tree], Tree], n_cases: int = 20,
     usage = "call it as merge_max(a, b) with two Trees and return a Tree"
     rng = np.random.default_rng(seed)
     failure = _Failures()
-    for case in range(n_cases):
+    for case in range(check_int("n_cases", n_cases, minimum=1)):
         variables = _variables(rng)
         a, b = (_random_tree(rng, variables, lambda: float(rng.integers(-5, 6)), 3)
                 for _ in range(2))
@@ -199,7 +200,7 @@ def check_regress_one(regress_one: Callable[[Tree, Tree, float], Tree], n_cases:
     usage = "call it as regress_one(V, cpt, gamma) and return a Tree over the current state"
     rng = np.random.default_rng(seed + 1)
     failure = _Failures()
-    for case in range(n_cases):
+    for case in range(check_int("n_cases", n_cases, minimum=1)):
         variables = _variables(rng)
         X = variables[0]
         V = Tree.node(X, {x: Tree.leaf(float(rng.integers(0, 10))) for x in X.values})
