@@ -18,12 +18,13 @@ NBVAL_FLAGS := --nbval --nbval-current-env --nbval-cell-timeout=120 \
 export PYTHONHASHSEED := 0
 export PIP_DISABLE_PIP_VERSION_CHECK := 1
 
-.PHONY: help run test test-browser lint pytest nbval notebooks docs lab install install-dev clean
+.PHONY: help run test test-browser lint pytest nbval notebooks docs site lab install install-dev clean
 
 help:
 	@echo "make run           install fest in $(VENV) and run 'fest reproduce --quick'"
-	@echo "make test          install fest[dev,compare,cluster]; ruff, pytest (with doctests), nbval"
+	@echo "make test          install fest[dev,compare,cluster,site]; ruff, pytest (with doctests), nbval"
 	@echo "make docs          regenerate docs/api.md from the docstrings"
+	@echo "make site          build the static site (README, docs, notebooks) into site/"
 	@echo "make test-browser  install chromium (apt-get) and fest[browser]; notebook 06 in JupyterLab"
 	@echo "make notebooks     re-execute every notebook in place (commit the result)"
 	@echo "make lab           start JupyterLab in notebooks/ from $(VENV)"
@@ -50,8 +51,13 @@ nbval: $(DEV_STAMP)
 	if [ $$rc -eq 5 ]; then echo "nbval collected no notebook in notebooks/" >&2; fi; \
 	exit $$rc
 
-# The end-to-end test (tests/browser, collected only with --browser): JupyterLab and headless
-# chromium. Debian's chromium package, not `playwright install` (no browser downloads here).
+# README, docs and the executed notebooks as static HTML in site/ (git-ignored), offline.
+site: $(DEV_STAMP)
+	NO_MKDOCS_2_WARNING=1 timeout 300 $(PY) tools/build_site.py --out site
+
+# The end-to-end tests (tests/browser, collected only with --browser): JupyterLab and the
+# static site in headless chromium. Debian's chromium package, not `playwright install`
+# (no browser downloads here).
 test-browser: $(BROWSER_STAMP)
 	@command -v chromium > /dev/null || { \
 	  if [ "$$(id -u)" -ne 0 ]; then \
@@ -78,7 +84,7 @@ notebooks: $(DEV_STAMP)
 	timeout 1800 $(PY) tools/run_notebooks.py
 
 $(BROWSER_STAMP): pyproject.toml constraints.txt $(DEV_STAMP)
-	timeout 900 $(PY) -m pip install -c constraints.txt -e ".[dev,compare,browser]" > $(VENV)/pip-install.log 2>&1 \
+	timeout 900 $(PY) -m pip install -c constraints.txt -e ".[dev,compare,cluster,site,browser]" > $(VENV)/pip-install.log 2>&1 \
 	  || { tail -n 40 $(VENV)/pip-install.log >&2; exit 1; }
 	touch $@
 
@@ -98,7 +104,7 @@ $(RUN_STAMP): pyproject.toml constraints.txt | $(PY)
 	touch $@
 
 $(DEV_STAMP): pyproject.toml constraints.txt | $(PY)
-	timeout 900 $(PY) -m pip install -c constraints.txt -e ".[dev,compare,cluster]" > $(VENV)/pip-install.log 2>&1 \
+	timeout 900 $(PY) -m pip install -c constraints.txt -e ".[dev,compare,cluster,site]" > $(VENV)/pip-install.log 2>&1 \
 	  || { tail -n 40 $(VENV)/pip-install.log >&2; exit 1; }
 	$(PY) -c "import matplotlib.pyplot"
 	touch $@ $(RUN_STAMP)

@@ -1,0 +1,60 @@
+"""End to end: the static site (``make site``) shows its figures and drawings in chromium.
+
+Collected only with ``pytest --browser`` (``make test-browser``). The site is built into a
+temporary folder by ``tools/build_site.py`` and opened from the file system, as a reader who
+downloaded it would: the home page must show the overview figure, and the page of notebook 06
+its structure drawings, each loaded (a natural size) and displayed at a readable width.
+"""
+
+from __future__ import annotations
+
+import shutil
+import sys
+from pathlib import Path
+
+import pytest
+from playwright.sync_api import Page, sync_playwright
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tools"))
+import build_site  # noqa: E402
+
+#: A displayed image narrower than this is not a figure anyone reads.
+MIN_WIDTH = 300
+
+
+def _images(page: Page) -> list[dict]:
+    """Every ``<img>`` of the page's content: its source, natural and displayed widths."""
+    return page.eval_on_selector_all(
+        "article img", "els => els.map(e => ({src: e.getAttribute('src'), "
+        "natural: e.naturalWidth, shown: e.getBoundingClientRect().width}))")
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return build_site.build(tmp_path_factory.mktemp("site") / "site").parent
+
+
+def test_home_page_shows_the_overview_figure_and_notebook_pages_their_drawings(site: Path) -> None:
+    with sync_playwright() as playwright:
+        browser = playwright.chromium.launch(
+            executable_path=shutil.which("chromium"), headless=True,
+            args=["--no-sandbox", "--disable-dev-shm-usage", "--disable-gpu"])
+        try:
+            page = browser.new_page(viewport={"width": 1400, "height": 1000})
+            page.goto((site / "index.html").as_uri())
+            page.wait_for_load_state("load")
+            home = _images(page)
+            overview = [i for i in home if i["src"].endswith("overview.png")]
+            assert overview, home
+            assert overview[0]["natural"] > 0 and overview[0]["shown"] >= MIN_WIDTH, overview
+            page.goto((site / "notebooks" / "06_decision_trees_and_difference_graphs.html")
+                      .as_uri())
+            page.wait_for_load_state("load")
+            drawings = _images(page)
+            assert len(drawings) >= 3, drawings
+            assert all(i["natural"] > 0 for i in drawings), drawings     # every image loaded
+            assert max(i["shown"] for i in drawings) >= MIN_WIDTH, drawings
+            assert page.get_by_text("difference graph").first.is_visible()
+        finally:
+            browser.close()

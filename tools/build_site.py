@@ -1,0 +1,105 @@
+"""Build the static site of fest: README, docs and the executed notebooks, offline.
+
+The pages are the committed files as they are (the notebooks with their stored outputs; nothing
+is executed), staged into one folder because mkdocs wants a single ``docs_dir``:
+
+- ``README.md`` becomes the home page (``index.md``; links to it are rewritten),
+- ``environment.md``, ``LICENSE``, ``CITATION.cff``, ``docs/`` (figures included) and
+  ``notebooks/*.ipynb`` keep their paths, so the links between them work unchanged.
+
+The build is strict: a link to a page or anchor that does not exist fails it.
+
+Usage: ``python tools/build_site.py [--out FOLDER]`` (default ``site/``, which git ignores);
+``make site`` runs it. Open ``FOLDER/index.html`` in a browser: the pages use relative links
+(``use_directory_urls: false``), so they work from the file system without a server.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+# (title, staged path); the notebooks are added in file order
+PAGES = [("Home", "index.md"), ("Setting up", "environment.md")]
+DOCS = [("Teaching guide", "docs/teaching.md"), ("Thesis map", "docs/thesis_map.md"),
+        ("Claims", "docs/claims.md"), ("Ambiguities", "docs/ambiguities.md"),
+        ("Internals", "docs/internals.md"), ("API", "docs/api.md")]
+_README_LINK = re.compile(r"\((\.\./)?README\.md(#[^)]*)?\)")
+
+
+def stage(folder: Path) -> list[Path]:
+    """Copy the pages into ``folder``; return the notebooks staged."""
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    (folder / "index.md").write_text(readme, encoding="utf-8")
+    for name in ("environment.md", "LICENSE", "CITATION.cff"):   # the README links to them
+        shutil.copy(ROOT / name, folder / name)
+    shutil.copytree(ROOT / "docs", folder / "docs")
+    (folder / "notebooks").mkdir()
+    notebooks = sorted((ROOT / "notebooks").glob("*.ipynb"))
+    for path in notebooks:
+        shutil.copy(path, folder / "notebooks" / path.name)
+    for page in folder.rglob("*.md"):
+        text = page.read_text(encoding="utf-8")
+        fixed = _README_LINK.sub(lambda m: f"({m[1] or ''}index.md{m[2] or ''})", text)
+        if fixed != text:
+            page.write_text(fixed, encoding="utf-8")
+    return [Path("notebooks") / p.name for p in notebooks]
+
+
+def config(docs_dir: Path, site_dir: Path, notebooks: Sequence[Path]) -> str:
+    """The mkdocs configuration (YAML) of the staged pages."""
+    def item(title: str, path: str | Path, indent: str) -> str:
+        return f'{indent}- "{title}": {Path(path).as_posix()}\n'
+
+    nav = "".join(item(t, p, "  ") for t, p in PAGES)
+    nav += "  - Notebooks:\n" + "".join(item(p.stem.replace("_", " "), p, "      ")
+                                         for p in notebooks)
+    nav += "  - Documentation:\n" + "".join(item(t, p, "      ") for t, p in DOCS)
+    return (f"site_name: fest\n"
+            f"docs_dir: {docs_dir}\n"
+            f"site_dir: {site_dir}\n"
+            "use_directory_urls: false\n"
+            "validation:\n  links:\n    not_found: warn\n    anchors: warn\n"
+            "    unrecognized_links: warn\n"
+            "theme:\n  name: material\n"
+            "plugins:\n  - mkdocs-jupyter:\n      execute: false\n      include_source: true\n"
+            "markdown_extensions:\n  - tables\n  - toc:\n      permalink: true\n"
+            f"nav:\n{nav}")
+
+
+def build(out: Path) -> Path:
+    """Build the site into ``out`` (replaced); return the path of its home page."""
+    with tempfile.TemporaryDirectory(prefix="fest-site-") as work:
+        docs_dir = Path(work, "pages")
+        docs_dir.mkdir()
+        notebooks = stage(docs_dir)
+        cfg = Path(work, "mkdocs.yml")
+        cfg.write_text(config(docs_dir, out.resolve(), notebooks), encoding="utf-8")
+        env = {**os.environ, "NO_MKDOCS_2_WARNING": "1"}   # material's migration banner
+        done = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--clean", "--strict",
+                               "-f", str(cfg)], env=env, capture_output=True, text=True,
+                              check=False)
+        if done.returncode != 0:
+            raise SystemExit(f"mkdocs build failed:\n{done.stdout}{done.stderr}")
+    return out / "index.html"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, default=ROOT / "site",
+                        help="folder of the site (default: site/)")
+    args = parser.parse_args(argv)
+    print(f"wrote {build(args.out)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
