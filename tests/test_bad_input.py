@@ -35,7 +35,7 @@ from fest.settings import Settings
 from fest.structures.est import ExtendedSequenceTree, update_tree
 from fest.structures.factored_est import FactoredEST
 from fest.structures.history import History, history_diff, probable_histories, state_diff
-from fest.teaching import classroom, plotting
+from fest.teaching import classroom, gradebook, plotting
 from fest.teaching.drawings import draw
 from fest.teaching.widgets import draw_episode_frame, play_actions, plot_settings_run
 
@@ -332,7 +332,7 @@ def test_a_corrupt_results_file_is_named(results_dir: Path, damage: Callable[[st
 def test_a_broken_notebook_is_named(tmp_path: Path, text: str) -> None:
     path = tmp_path / "broken.ipynb"
     path.write_text(text, encoding="latin-1")
-    for call in (lambda: classroom.check_notebook(path), lambda: classroom.read_notebook(path),
+    for call in (lambda: gradebook.check_notebook(path), lambda: classroom.read_notebook(path),
                  lambda: classroom.export(path, tmp_path / "out")):
         _check(call, errors.InvalidNotebookError, str(path))
     assert not (tmp_path / "out").exists()

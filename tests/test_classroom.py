@@ -21,8 +21,9 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from fest.cli import main
-from fest.teaching import classroom
-from fest.teaching.classroom import InvalidNotebookError, check_notebook, export, student_source
+from fest.teaching import classroom, gradebook
+from fest.teaching.classroom import InvalidNotebookError, export, student_source
+from fest.teaching.gradebook import check_notebook
 
 NOTEBOOK_DIR = Path(__file__).resolve().parents[1] / "notebooks"
 NOTEBOOKS = sorted(NOTEBOOK_DIR.glob("*.ipynb"))
@@ -57,7 +58,7 @@ def test_there_are_notebooks_with_exercises() -> None:
 def test_teacher_copy_passes_every_exercise(path: Path) -> None:
     """Scored on the committed outputs: nbval re-runs the notebook and compares exactly those."""
     nb = nbformat.read(path, as_version=4)
-    scores = [classroom.outcome(nb.cells[i].outputs) for i in classroom.exercise_cells(nb)]
+    scores = [gradebook.outcome(nb.cells[i].outputs) for i in classroom.exercise_cells(nb)]
     assert scores
     assert all(status == "correct" and detail.startswith("[correct]")
                for status, detail in scores), scores
@@ -67,7 +68,7 @@ def test_teacher_copy_passes_when_run() -> None:
     """One notebook really run by the checker (the rest: above and nbval)."""
     results = check_notebook(NOTEBOOKS[0])
     assert [r.status for r in results] == ["correct"] * len(results), \
-        classroom.format_report(results)
+        gradebook.format_report(results)
 
 
 def _without_magics(source: str) -> str:
@@ -98,7 +99,7 @@ def test_student_copy_replaces_each_solution_by_a_stub(path: Path, student_dir: 
 def test_student_copy_stops_at_each_stub_when_run(path: Path, student_dir: Path) -> None:
     results = check_notebook(student_dir / path.name)
     assert [r.cell - 1 for r in results] == classroom.exercise_cells(nbformat.read(path, 4))
-    assert {r.status for r in results} == {"not done"}, classroom.format_report(results)
+    assert {r.status for r in results} == {"not done"}, gradebook.format_report(results)
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)

@@ -8,7 +8,7 @@ from pathlib import Path
 from fest.checks import check_folder, check_output
 from fest.commands.base import count
 from fest.errors import InvalidNotebookError, UsageError
-from fest.teaching import classroom
+from fest.teaching import classroom, gradebook
 
 __all__ = ["add_check_arguments", "add_export_arguments", "add_grade_arguments", "check_main",
            "export_main", "grade_main"]
@@ -75,8 +75,8 @@ def check_main(args: argparse.Namespace) -> int:
         raise UsageError(str(error)) from error
     results = []
     for path in paths:
-        results += classroom.check_notebook(path, timeout=args.timeout)
-    print(classroom.format_report(results))
+        results += gradebook.check_notebook(path, timeout=args.timeout)
+    print(gradebook.format_report(results))
     return 0 if all(r.passed for r in results) else 1
 
 
@@ -105,10 +105,10 @@ def grade_main(args: argparse.Namespace) -> int:
     out = args.out if args.out is not None else args.submissions / "gradebook.csv"
     check_output(out, (".csv",))
     try:
-        rows = classroom.grade(args.submissions, timeout=args.timeout)
+        rows = gradebook.grade(args.submissions, timeout=args.timeout)
     except InvalidNotebookError as error:
         raise UsageError(str(error)) from error
-    classroom.write_gradebook(rows, out)
-    print(classroom.format_summary(rows))
+    gradebook.write_gradebook(rows, out)
+    print(gradebook.format_summary(rows))
     print(f"wrote {out} ({len(rows)} rows)")
     return 0
