@@ -2,11 +2,26 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import operator
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
-__all__ = ["Verdict"]
+from fest.checks import is_int
+
+__all__ = ["NotYet", "Verdict"]
+
+
+class NotYet(AssertionError):
+    """A check that did not pass, raised by :meth:`Verdict.require` (an autograder's failure).
+
+    Examples
+    --------
+    >>> issubclass(NotYet, AssertionError)
+    True
+    """
 
 
 @dataclass(frozen=True)
@@ -27,7 +42,7 @@ class Verdict:
     --------
     >>> Verdict("demo", True, "3 is right")
     [correct] demo: 3 is right
-    >>> bool(Verdict("demo", False, "got 2, expected 3", "count again"))
+    >>> bool(Verdict("demo", False, "2 is not the count", "count again"))
     False
     """
 
@@ -43,6 +58,36 @@ class Verdict:
         head = f"[{'correct' if self.passed else 'not yet'}] {self.exercise}: {self.message}"
         return head if self.passed or not self.hint else f"{head}\n  hint: {self.hint}"
 
+    def require(self) -> Verdict:
+        """This verdict if it passed; else raise :class:`NotYet` with its text.
+
+        An autograder's test cell calls ``check(...).require()``: a wrong answer fails the
+        cell with the message and the hint.
+
+        Returns
+        -------
+        Verdict
+            ``self``, when it passed.
+
+        Raises
+        ------
+        NotYet
+            If the check did not pass; its message is the verdict's text.
+
+        Examples
+        --------
+        >>> Verdict("demo", True, "3 is right").require()
+        [correct] demo: 3 is right
+        >>> Verdict("demo", False, "2 is not the count", "count again").require()
+        Traceback (most recent call last):
+        ...
+        fest.teaching.exercises.base.NotYet: [not yet] demo: 2 is not the count
+          hint: count again
+        """
+        if not self.passed:
+            raise NotYet(repr(self))
+        return self
+
 
 def as_float(answer: object) -> float | None:
     """``answer`` as a finite float, or None if it is not a finite number."""
@@ -56,3 +101,92 @@ def as_float(answer: object) -> float | None:
 def not_whole(name: str, answer: object) -> Verdict:
     """The verdict of exercise ``name`` on an ``answer`` that should be a whole number."""
     return Verdict(name, False, f"expected a whole number, got {answer!r}")
+
+
+def call(name: str, fn: Callable[..., Any], args: tuple, usage: str) -> tuple[Any, Verdict | None]:
+    """``(fn(*args), None)``, or ``(None, verdict)`` saying what went wrong in a student's
+    function (a stub's NotImplementedError propagates: the exercise is not answered yet)."""
+    try:
+        return fn(*args), None
+    except NotImplementedError:
+        raise
+    except Exception as err:  # a student's bug: report it, don't crash the check
+        return None, Verdict(name, False, f"your function raised {type(err).__name__}: {err}",
+                             usage)
+
+
+class Diagnosis:
+    """The wrong cases of one check: where the first one went wrong, and which of the usual
+    mistakes explain every one of them (one case alone can fit two mistakes)."""
+
+    def __init__(self) -> None:
+        self.where = ""
+        self.candidates: list[str] | None = None
+
+    def __bool__(self) -> bool:
+        return self.candidates is not None
+
+    def add(self, where: str, fits: Iterable[str]) -> None:
+        """Record a wrong case: ``where`` it is, and the hints of the mistakes it ``fits``."""
+        fits = list(fits)
+        if self.candidates is None:
+            self.where, self.candidates = where, fits
+        else:
+            self.candidates = [hint for hint in self.candidates if hint in fits]
+
+    def verdict(self, name: str, what: str, otherwise: str) -> Verdict:
+        """The not-yet verdict: the first wrong case, and the mistake that explains all."""
+        hint = self.candidates[0] if self.candidates else otherwise
+        return Verdict(name, False, f"{self.where}, which is not {what}", hint)
+
+
+@dataclass
+class Case:
+    """One hidden input of an implement-it check: the arguments, the reference answer and
+    the answers of the usual mistakes (hint -> wrong answer, None when it does not apply)."""
+
+    label: str
+    args: tuple
+    expected: Any
+    mistakes: dict[str, Any] = field(default_factory=dict)
+
+
+def read_whole(out: object, case: Case) -> int:
+    """A student's function's output as an int, or ValueError (``check_function``'s read)."""
+    if not is_int(out):
+        raise ValueError(f"expected a whole number, got {out!r}")
+    return int(out)  # type: ignore[call-overload]
+
+
+def check_function(name: str, fn: Callable[..., Any], cases: Iterable[Case], *, usage: str,
+                   read: Callable[[Any, Case], Any], what: str, otherwise: str, passed: str,
+                   same: Callable[[Any, Any], bool] = operator.eq,
+                   errors: Mapping[type[Exception], str] | None = None) -> Verdict:
+    """Run a student's ``fn`` on every case and compare it with the reference.
+
+    ``read(out, case)`` turns the function's output into the form ``same`` (default ``==``)
+    compares, or
+    raises ValueError saying why it cannot (shape, type: the message becomes the verdict).
+    The verdict of a wrong function names the first wrong case and the mistake that
+    explains every wrong case, never the expected answer. ``errors`` maps an exception
+    type the function may raise to the mistake it usually means.
+    """
+    diagnosis = Diagnosis()
+    for case in cases:
+        out, failed = call(name, fn, case.args, usage)
+        if failed is not None:
+            hint = next((text for kind, text in (errors or {}).items()
+                         if failed.message.startswith(f"your function raised {kind.__name__}")),
+                        usage)
+            return Verdict(name, False, f"on {case.label} {failed.message}", hint)
+        try:
+            got = read(out, case)
+        except ValueError as err:
+            return Verdict(name, False, f"on {case.label} {err}", usage)
+        if not same(got, case.expected):
+            diagnosis.add(f"on {case.label} your function gives a result",
+                          [hint for hint, wrong in case.mistakes.items()
+                           if wrong is not None and same(got, wrong)])
+    if diagnosis:
+        return diagnosis.verdict(name, what, otherwise)
+    return Verdict(name, True, passed)

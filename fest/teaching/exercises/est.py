@@ -6,15 +6,28 @@ the size of a history in factored form (05).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
-from fest.checks import is_int
+from fest.checks import check_int, is_int
+from fest.domains import make
 from fest.structures.est import ExtendedSequenceTree
-from fest.structures.history import apply_diff, history_diff, probable_histories, state_diff
-from fest.teaching.exercises.base import Verdict, as_float, not_whole
+from fest.structures.history import (
+    FactoredHistory,
+    History,
+    apply_diff,
+    history_diff,
+    probable_histories,
+    state_diff,
+)
+from fest.teaching.exercises.base import Case, Verdict, as_float, check_function, not_whole
 
-__all__ = ["check_est_stored_return", "check_factored_count", "check_probable_histories",
-           "check_replayed_state", "check_state_diff"]
+__all__ = ["check_est_stored_return", "check_factored_count", "check_history_diff_fn",
+           "check_probable_histories", "check_probable_histories_fn", "check_replayed_state",
+           "check_state_diff"]
+
+Paths = dict[tuple[int, ...], tuple[int, ...]]
 
 
 def check_probable_histories(history, gamma: float, answer: object) -> Verdict:
@@ -44,7 +57,8 @@ def check_probable_histories(history, gamma: float, answer: object) -> Verdict:
     missing = [s for s in expected if s not in given]
     extra = [s for s in given if s not in expected]
     if missing or extra:
-        return Verdict(name, False, f"states missing {missing}, not expected {extra}",
+        return Verdict(name, False, f"{len(missing)} states missing, {len(extra)} that should "
+                       "not be there",
                        "one entry per distinct state that has an action in the history "
                        "(not the final state)")
     for s, acts in expected.items():
@@ -54,8 +68,7 @@ def check_probable_histories(history, gamma: float, answer: object) -> Verdict:
             if given[s] == list(history.actions[first:]):
                 hint = "that is the history from the first visit; Alg. 11 jumps to the later " \
                        "visit of a state when its path returns more"
-            return Verdict(name, False, f"state {s}: got actions {given[s]}, expected {acts}",
-                           hint)
+            return Verdict(name, False, f"state {s}: {given[s]} is not its best path", hint)
     return Verdict(name, True, f"{len(expected)} states, each with its best path (Alg. 11)")
 
 
@@ -199,3 +212,210 @@ def check_factored_count(history, answer: object) -> Verdict:
     elif answer == k + changes:
         hint = "a change stores two things: which variable, and its new value"
     return Verdict(name, False, f"{answer} is not the factored count", hint)
+
+
+def _best_paths(history: History, gamma: float, *, strict: bool = True) -> Paths:
+    """Alg. 11 written out, as ``{state: actions}``; ``strict=False`` is the usual slip of
+    replacing a stored path on a tie too."""
+    S, A, r = history.states, history.actions, history.rewards
+    best: dict[tuple[int, ...], tuple[int, ...]] = {}
+    R: dict[tuple[int, ...], float] = {}
+    for i in range(len(A) - 1, -1, -1):
+        last = i == len(A) - 1
+        value = r[i] + (0.0 if last else gamma * R[S[i + 1]])
+        if S[i] not in R or value > R[S[i]] or (not strict and value == R[S[i]]):
+            best[S[i]] = (A[i], *(() if last else best[S[i + 1]]))
+            R[S[i]] = value
+    return best
+
+
+def _as_paths(history: History, gamma: float) -> Paths:
+    return {p.states[0]: tuple(p.actions) for p in probable_histories(history, gamma)}
+
+
+def _random_histories(rng: np.random.Generator, n: int, width: int) -> list[History]:
+    """Seeded random histories over few states (so that states recur) with small rewards."""
+    out = []
+    for _ in range(n):
+        length = int(rng.integers(1, 10))
+        pool = [tuple(int(v) for v in rng.integers(0, 3, size=width))
+                for _ in range(int(rng.integers(2, 5)))]
+        states = [pool[int(rng.integers(len(pool)))] for _ in range(length + 1)]
+        out.append(History(states, [int(a) for a in rng.integers(0, 4, size=length)],
+                           [float(v) for v in rng.integers(-2, 6, size=length)]))
+    return out
+
+
+def _read_paths(out: object, case: Case) -> Paths:
+    if isinstance(out, list) and all(isinstance(p, History) for p in out):
+        out = {p.states[0]: p.actions for p in out}
+    if not isinstance(out, dict):
+        raise ValueError(f"expected a dict state -> list of actions, got {type(out).__name__}")
+    try:
+        return {tuple(int(v) for v in s): tuple(int(a) for a in acts)
+                for s, acts in out.items()}
+    except (TypeError, ValueError):
+        raise ValueError("keys must be states (tuples of ints) and values lists of action "
+                         "indices") from None
+
+
+def check_probable_histories_fn(probable: Callable[[History, float], object],
+                                n_cases: int = 20, seed: int = 0) -> Verdict:
+    """Exercise: write ``probable(history, gamma)``, GENERATE-PROBABLE-HISTORIES (Alg. 11).
+
+    The function returns ``{state: [actions]}``: for every state that has an action in the
+    history, the actions of its best path to the final state (scanning from the end, a
+    state's path is replaced only by one of strictly higher discounted return). A list of
+    :class:`~fest.structures.history.History` as the library returns is accepted too. The
+    reference is :func:`fest.structures.history.probable_histories`, on ``n_cases`` seeded
+    random histories whose states recur, plus a history without steps, one step, and a
+    loop that pays.
+
+    Raises
+    ------
+    InvalidSettingsError
+        If ``n_cases`` is not an integer >= 1.
+
+    Examples
+    --------
+    >>> def probable(history, gamma):
+    ...     S, A, r = history.states, history.actions, history.rewards
+    ...     best, R = {}, {}
+    ...     for i in reversed(range(len(A))):
+    ...         last = i == len(A) - 1
+    ...         value = r[i] + (0.0 if last else gamma * R[S[i + 1]])
+    ...         if S[i] not in R or value > R[S[i]]:
+    ...             best[S[i]] = [A[i]] + ([] if last else best[S[i + 1]])
+    ...             R[S[i]] = value
+    ...     return best
+    >>> check_probable_histories_fn(probable)
+    [correct] probable histories: every state's best path matches Alg. 11 on 23 histories
+    """
+    n = check_int("n_cases", n_cases, minimum=1)
+    rng = np.random.default_rng(seed)
+    histories = [*_random_histories(rng, n, 1), History([(0,)], [], []),
+                 History([(0,), (1,)], [2], [1.0]),
+                 History([(0,), (1,), (0,), (2,)], [0, 1, 2], [0.0, 3.0, 0.0])]
+    labels = [f"random history {i + 1}" for i in range(n)] + \
+        ["a history without steps", "one step", "a loop that pays"]
+    cases = []
+    for label, h in zip(labels, histories, strict=True):
+        gamma = float(rng.choice([0.5, 0.9]))
+        ref = _as_paths(h, gamma)
+        first = {s: tuple(h.actions[h.states.index(s):]) for s in ref}
+        last = {s: tuple(h.actions[len(h.actions) - 1 - h.states[-2::-1].index(s):])
+                for s in ref}
+        cases.append(Case(f"{label} (gamma {gamma:g})", (h, gamma), ref, {
+            "a tie does not replace the stored path: only a strictly higher return does "
+            "(line 5)": _best_paths(h, gamma, strict=False),
+            "that is the history from each state's first visit: Alg. 11 jumps to a later "
+            "visit of the state when its path returns more": first,
+            "that is the history from each state's last visit: an earlier visit keeps its "
+            "path when that path returns strictly more": last,
+            "compare discounted returns: r + gamma * R(s'), not plain sums of rewards":
+                _as_paths(h, 1.0),
+            "the last step is missing: a path runs to the final state":
+                {s: p[:-1] for s, p in ref.items()},
+            "off by one: the path of s_i starts with a_i, the action taken in s_i":
+                {s: p[1:] for s, p in ref.items()},
+            "your dict is empty: every state with an action in the history has a path":
+                {} if ref else None,
+        }))
+    return check_function(
+        "probable histories", probable, cases,
+        usage="call it as probable(history, gamma) and return {state: [actions]}",
+        read=_read_paths, what="every state's best path",
+        otherwise="scan from the end: the candidate of s_i is a_i followed by the best path "
+                  "of s_{i+1}, worth r_i + gamma * R(s_{i+1}); keep it if s_i has none yet "
+                  "or it is worth strictly more",
+        passed=f"every state's best path matches Alg. 11 on {n + 3} histories")
+
+
+def _domain_episodes(seed: int) -> list[History]:
+    """Short random-action episodes of taxi, coffee and room."""
+    out = []
+    for i, name in enumerate(("taxi", "coffee", "room")):
+        env, rng = make(name), np.random.default_rng(seed + i)
+        s, _ = env.reset(seed=seed + i)
+        states, actions, rewards = [s], [], []
+        while len(actions) < 25 and not env.is_terminal(s):
+            a = int(rng.integers(len(env.actions)))
+            s, r, *_ = env.step(a)
+            states.append(s)
+            actions.append(a)
+            rewards.append(float(r))
+        out.append(History(states, actions, rewards))
+    return out
+
+
+def _read_diffs(out: object, case: Case) -> list[tuple[tuple[int, int], ...]]:
+    if isinstance(out, FactoredHistory):
+        out = [d for _, d, _ in out.steps]
+    try:
+        diffs = [tuple(sorted((int(b), int(v)) for b, v in d)) for d in out]  # type: ignore
+    except (TypeError, ValueError):
+        raise ValueError("expected a list of difference sets, each a list of (variable, "
+                         "value) pairs") from None
+    if len(diffs) != len(case.expected):
+        raise ValueError(f"you returned {len(diffs)} difference sets for "
+                         f"{len(case.expected)} steps: give one per action, the empty one "
+                         "included")
+    return diffs
+
+
+def check_history_diff_fn(diff_history: Callable[[History], object], n_cases: int = 20,
+                          seed: int = 0) -> Verdict:
+    """Exercise: write ``diff_history(history)``, the difference sets of HISTORY-DIFF (Alg. 8).
+
+    The function returns one difference set per step, in order: step ``i``'s set lists
+    ``(b, states[i + 1][b])`` for every variable ``b`` whose value changed from
+    ``states[i]`` (empty when nothing changed; any order within a set). A
+    :class:`~fest.structures.history.FactoredHistory` is accepted too. The reference is
+    :func:`fest.structures.history.history_diff`, on ``n_cases`` seeded random histories,
+    random-action episodes of taxi, coffee and room, and a history without steps.
+
+    Raises
+    ------
+    InvalidSettingsError
+        If ``n_cases`` is not an integer >= 1.
+
+    Examples
+    --------
+    >>> def diff_history(history):
+    ...     S = history.states
+    ...     return [[(b, new) for b, (old, new) in enumerate(zip(S[i], S[i + 1])) if old != new]
+    ...             for i in range(len(S) - 1)]
+    >>> check_history_diff_fn(diff_history)
+    [correct] history diff: every difference set matches Alg. 8 on 24 histories
+    """
+    n = check_int("n_cases", n_cases, minimum=1)
+    rng = np.random.default_rng(seed)
+    histories = [*_random_histories(rng, n, 4), *_domain_episodes(seed),
+                 History([(1, 2)], [], [])]
+    labels = [f"random history {i + 1}" for i in range(n)] + \
+        ["a taxi episode", "a coffee episode", "a room episode", "a history without steps"]
+    cases = []
+    for label, h in zip(labels, histories, strict=True):
+        S = h.states
+        ref = [d for _, d, _ in history_diff(h).steps]
+        steps = range(len(ref))
+        cases.append(Case(label, (h,), ref, {
+            "store only the variables whose value changed":
+                [tuple(enumerate(S[i + 1])) for i in steps],
+            "compare each state with the one before it, not with the initial state":
+                [state_diff(S[0], S[i + 1]) for i in steps],
+            "a difference set holds the values after the step, not the old ones":
+                [tuple((b, S[i][b]) for b, _ in d) for i, d in enumerate(ref)],
+            "off by one step: set i compares states[i + 1] with states[i]":
+                [(), *ref[:-1]] if ref else None,
+            "off by one step: the first set compares states[1] with states[0]":
+                [*ref[1:], ()] if ref else None,
+        }))
+    return check_function(
+        "history diff", diff_history, cases,
+        usage="call it as diff_history(history) and return a list of difference sets",
+        read=_read_diffs, same=lambda got, want: got == list(want),
+        what="the difference sets of the history",
+        otherwise="for each step i keep (b, states[i + 1][b]) for the variables b where "
+                  "states[i + 1] differs from states[i]",
+        passed=f"every difference set matches Alg. 8 on {n + 4} histories")

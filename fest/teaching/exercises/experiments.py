@@ -48,8 +48,8 @@ def check_mean_curve(results, reading: str, domain: str, method: str, metric: st
     if np.allclose(got, mixed.groupby("episode")[metric].mean().to_numpy(dtype=float)):
         hint = "these are averaged over both readings: select one reading first"
     e = int(np.argmax(np.abs(got - expected)))
-    return Verdict(name, False, f"episode {e + 1}: got {got[e]:.4g}, expected "
-                   f"{expected[e]:.4g}", hint)
+    return Verdict(name, False, f"episode {e + 1}: {got[e]:.4g} is not the mean over runs",
+                   hint)
 
 
 def check_bootstrap_ci(values: object, answer: object) -> Verdict:
@@ -82,8 +82,8 @@ def check_bootstrap_ci(values: object, answer: object) -> Verdict:
                 "their *mean*, so take the percentiles of resampled means")
     elif high - low < 0.9 * (ref_high[0] - ref_low[0]):
         hint = "too narrow: a 95% interval uses the 2.5 and 97.5 percentiles"
-    return Verdict(name, False, f"got [{low:.4g}, {high:.4g}], expected about "
-                   f"[{ref_low[0]:.4g}, {ref_high[0]:.4g}]", hint)
+    return Verdict(name, False, f"[{low:.4g}, {high:.4g}] is not the 95% percentile bootstrap "
+                   "interval of the mean", hint)
 
 
 def check_window_means(results, reading: str, domain: str, method: str, metric: str,

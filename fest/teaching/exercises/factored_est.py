@@ -6,16 +6,34 @@ conflation of state paths in difference graphs (07).
 
 from __future__ import annotations
 
-from fest.checks import is_int
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from fest.checks import check_int, is_int
 from fest.errors import InvalidSettingsError
+from fest.learning.policies import Choice, factored_epsilon_greedy
 from fest.settings import Settings
+from fest.structures.diff_graph import EMPTY, DifferenceGraph
 from fest.structures.est import ExtendedSequenceTree
 from fest.structures.factored_est import FactoredEST, conflation_share
 from fest.structures.initial_tree import InitialStateTree
-from fest.teaching.exercises.base import Verdict, as_float, not_whole
+from fest.teaching.exercises.base import (
+    Case,
+    Verdict,
+    as_float,
+    check_function,
+    not_whole,
+    read_whole,
+)
 
-__all__ = ["check_conflation_share", "check_decays_until_pruned", "check_fest_size",
-           "check_tree_edges"]
+__all__ = ["SequenceStub", "check_add_state_diff", "check_conflation_share",
+           "check_decays_until_pruned", "check_decays_until_pruned_fn",
+           "check_factored_epsilon_greedy", "check_fest_size", "check_tree_edges"]
+
+Label = tuple[int, ...]
+Links = dict[Label, frozenset[Label]]
 
 
 def check_tree_edges(states, answer: object) -> Verdict:
@@ -129,3 +147,384 @@ def check_conflation_share(structure, answer: object) -> Verdict:
     if 1.0 < value <= 100.0 and abs(value / 100.0 - expected) <= 1e-9:
         hint = "give a share in [0, 1], not a percentage"
     return Verdict(name, False, f"got {value:g}, not the share", hint)
+
+
+def _pruned_after(xi_decay: float, threshold: float) -> int:
+    """Updates until a leaf inserted once is pruned, by the library's decay (Alg. 15)."""
+    tree = InitialStateTree(1)
+    tree.insert((0,), R=0.0, alpha=1.0)
+    n = 0
+    while len(tree):
+        n += 1
+        tree.decay(xi_decay, threshold)
+    return n
+
+
+def check_decays_until_pruned_fn(decays_until_pruned: Callable[[float, float], object],
+                                 n_cases: int = 20, seed: int = 0) -> Verdict:
+    """Exercise: write ``decays_until_pruned(xi_decay, threshold)``, the number of updates
+    after which a leaf inserted once (xi = 1) is pruned (Alg. 15: xi falls below the
+    threshold).
+
+    The reference decays a one-leaf :class:`~fest.structures.initial_tree.InitialStateTree`
+    until the leaf is gone, on ``n_cases`` seeded random pairs plus a threshold that ``xi``
+    hits exactly.
+
+    Raises
+    ------
+    InvalidSettingsError
+        If ``n_cases`` is not an integer >= 1.
+
+    Examples
+    --------
+    >>> def decays_until_pruned(xi_decay, threshold):
+    ...     n, xi = 0, 1.0
+    ...     while xi >= threshold:
+    ...         n, xi = n + 1, xi * xi_decay
+    ...     return n
+    >>> check_decays_until_pruned_fn(decays_until_pruned)
+    [correct] decays until pruned: the first update with xi < threshold on 21 cases
+    """
+    n = check_int("n_cases", n_cases, minimum=1)
+    rng = np.random.default_rng(seed)
+    pairs = [(float(rng.choice([0.5, 0.8, 0.9, 0.95, 0.99])),
+              float(rng.choice([0.3, 0.1, 0.05, 0.01]))) for _ in range(n)] + [(0.5, 0.25)]
+    cases = []
+    for i, (decay, threshold) in enumerate(pairs):
+        expected = _pruned_after(decay, threshold)
+        ratio = math.log(threshold) / math.log(decay)
+        cases.append(Case(f"case {i + 1} (xi_decay {decay:g}, threshold {threshold:g})",
+                          (decay, threshold), expected, {
+                              "off by one: count the update after which xi is below the "
+                              "threshold": expected - 1,
+                              "one update too many: the leaf goes at the first update "
+                              "that leaves xi below the threshold": expected + 1,
+                              "xi_decay ** n < threshold: n = log(threshold) / "
+                              "log(xi_decay), not the other way round":
+                                  round(1 / ratio) if ratio else None,
+                          }))
+    return check_function(
+        "decays until pruned", decays_until_pruned, cases,
+        usage="call it as decays_until_pruned(xi_decay, threshold) and return a whole number",
+        read=read_whole,         what="the number of updates until the leaf is pruned",
+        otherwise="the smallest n with xi_decay ** n < threshold",
+        passed=f"the first update with xi < threshold on {n + 1} cases")
+
+
+def _graph_links(g: DifferenceGraph) -> Links:
+    return {label: frozenset(node.out) for label, node in g.nodes.items()}
+
+
+def _add_variant(links: Links, S: Sequence[tuple[int, int]], mistake: str) -> Links:
+    """The graph a usual ``mistake`` of ADD-STATE-DIFF leaves (labels -> linked labels)."""
+    out = {label: set(nxt) for label, nxt in links.items()}
+    if not S:
+        if mistake != "no empty":
+            out.setdefault(EMPTY, set())
+        return {k: frozenset(v) for k, v in out.items()}
+    for i, label in enumerate(S):
+        out.setdefault(label, set())
+        later = S[i + 1:] if mistake == "all later" else S[i + 1:i + 2]
+        if mistake == "erratum" and i + 2 >= len(S):
+            later = ()
+        if mistake == "replace" and later:
+            out[label] = set()
+        for nxt in later:
+            if mistake == "reverse":
+                out.setdefault(nxt, set()).add(label)
+            else:
+                out.setdefault(nxt, set())
+                out[label].add(nxt)
+    return {k: frozenset(v) for k, v in out.items()}
+
+
+_ADD_HINTS = {
+    "erratum": "the last pair of the set is not linked: the loop links pair i to pair i + 1 "
+               "for every i < k (the thesis' i < k - 1 misses the last link)",
+    "all later": "link each pair only to the next pair of the set, not to every later one",
+    "reverse": "the links point the wrong way: from a pair to the pair after it",
+    "no empty": "an empty difference set is stored in its own node, labelled ()",
+    "replace": "add the new link: a label already in the graph is the same node, and it "
+               "keeps the links it had from other sets",
+}
+
+
+def _random_set(rng: np.random.Generator) -> tuple[tuple[int, int], ...]:
+    variables = sorted(rng.choice(4, size=int(rng.integers(0, 5)), replace=False))
+    return tuple((int(b), int(rng.integers(3))) for b in variables)
+
+
+def _read_links(out: object, case: Case) -> Links:
+    if not isinstance(out, dict):
+        raise ValueError(f"expected the graph, a dict label -> set of labels, got "
+                         f"{type(out).__name__}")
+    try:
+        return {tuple(int(v) for v in k): frozenset(tuple(int(v) for v in x) for x in nxt)
+                for k, nxt in out.items()}
+    except (TypeError, ValueError):
+        raise ValueError("labels must be (variable, value) pairs, or () for the empty set, "
+                         "and each maps to a set of labels") from None
+
+
+def check_add_state_diff(add_state_diff: Callable[[dict, list], object], n_cases: int = 20,
+                         seed: int = 0) -> Verdict:
+    """Exercise: write ``add_state_diff(graph, S)``, the nodes and links of ADD-STATE-DIFF
+    (Alg. 9, with ``i < k`` at line 10).
+
+    ``graph`` is a dict from node label to the set of labels it links to: a label is a
+    ``(variable, value)`` pair, or ``()`` for the node of the empty set. ``S`` is a
+    difference set, a list of pairs sorted by variable. The function adds a node for each
+    pair that has none, links each pair to the next one of ``S`` (keeping the links the
+    node has), uses ``()`` when ``S`` is empty, and returns the graph (it may change it in
+    place: the check passes a copy). Entries are left out. The reference is
+    :meth:`fest.structures.diff_graph.DifferenceGraph.add`, on ``n_cases`` seeded random
+    graphs grown by earlier sets, plus an empty set, a one-pair set, and a set whose
+    labels are all in the graph already.
+
+    Raises
+    ------
+    InvalidSettingsError
+        If ``n_cases`` is not an integer >= 1.
+
+    Examples
+    --------
+    >>> def add_state_diff(graph, S):
+    ...     if not S:
+    ...         graph.setdefault((), set())
+    ...     for i, pair in enumerate(S):
+    ...         graph.setdefault(pair, set())
+    ...         if i + 1 < len(S):
+    ...             graph[pair].add(S[i + 1])
+    ...             graph.setdefault(S[i + 1], set())
+    ...     return graph
+    >>> check_add_state_diff(add_state_diff)
+    [correct] ADD-STATE-DIFF: the nodes and links of Alg. 9 on 23 graphs
+    >>> check_add_state_diff(lambda graph, S: graph).hint[:28]
+    'your graph did not change: a'
+    """
+    n = check_int("n_cases", n_cases, minimum=1)
+    rng = np.random.default_rng(seed)
+    sets = [[_random_set(rng) for _ in range(int(rng.integers(0, 6)))] + [_random_set(rng)]
+            for _ in range(n)]
+    sets += [[((0, 1), (2, 0)), ((1, 2),)],
+             [((0, 1), (1, 2)), ((1, 2), (3, 0)), ((0, 1), (3, 0))],
+             [((0, 1), (2, 0)), ()]]
+    labels = [f"random graph {i + 1}" for i in range(n)] + \
+        ["a one-pair set", "labels already in the graph", "an empty set"]
+    cases = []
+    for label, adds in zip(labels, sets, strict=True):
+        g = DifferenceGraph()
+        for S in adds[:-1]:
+            g.add(S, link=0, R=0.0)
+        before = _graph_links(g)
+        g.add(adds[-1], link=0, R=0.0)
+        S = list(adds[-1])
+        cases.append(Case(f"{label}, S = {S}",
+                          ({k: set(v) for k, v in before.items()}, list(S)), _graph_links(g),
+                          {hint: _add_variant(before, S, key)
+                           for key, hint in _ADD_HINTS.items()} | {
+                              "your graph did not change: add the nodes and links of S":
+                                  before}))
+    return check_function(
+        "ADD-STATE-DIFF", add_state_diff, cases,
+        usage="call it as add_state_diff(graph, S) and return the graph (label -> set of "
+              "labels)",
+        read=_read_links,         what="the graph after adding S",
+        otherwise="one node per pair of S (reuse a label that exists), a link from each pair "
+                  "to the next, the node () for an empty S",
+        passed=f"the nodes and links of Alg. 9 on {n + 3} graphs")
+
+
+class SequenceStub:
+    """What Alg. 14 reads of an EST or Factored-EST: ``actions_at(state)``, here fixed.
+
+    Parameters
+    ----------
+    choices : sequence of (int, float)
+        The root choices ``(action, R)`` whose continuation contains the state, sorted by
+        R descending (ties by action); empty when no stored sequence applies.
+
+    Examples
+    --------
+    >>> SequenceStub([(2, 5.0), (0, 1.0)]).actions_at((3, 1))
+    [(2, 5.0), (0, 1.0)]
+    """
+
+    def __init__(self, choices: Sequence[tuple[int, float]]) -> None:
+        self.choices = [(int(a), float(R)) for a, R in choices]
+
+    def actions_at(self, state: tuple[int, ...]) -> list[tuple[int, float]]:
+        """The root choices ``[(action, R), ...]`` for ``state`` (the same for every state)."""
+        return list(self.choices)
+
+
+class _Scripted:
+    """A stand-in generator: ``random()`` returns ``u``, ``integers(n)`` returns ``k`` and
+    records ``n``, so that every branch of a policy can be enumerated with its weight."""
+
+    def __init__(self, u: float, k: int) -> None:
+        self.u, self.k, self.n = u, k, 0
+
+    def random(self) -> float:
+        return self.u
+
+    def integers(self, n: int) -> int:
+        self.n = int(n)
+        return self.k
+
+
+Outcome = tuple[int, bool]
+
+
+def _policy_distribution(policy: Callable[[_Scripted], Choice], epsilon: float
+                         ) -> dict[Outcome, float]:
+    """The exact distribution of ``policy(rng)`` over (action, meta), by enumeration."""
+    out: dict[Outcome, float] = {}
+    for u, weight in ((0.0, epsilon), (1.0, 1.0 - epsilon)):
+        if weight == 0:
+            continue
+        first = _Scripted(u, 0)
+        choice = policy(first)
+        draws = max(first.n, 1)
+        for k in range(draws):
+            c = policy(_Scripted(u, k)) if k else choice
+            key = (c.action, c.meta)
+            out[key] = out.get(key, 0.0) + weight / draws
+    return out
+
+
+def _greedy_variant(values: list[float], rng: _Scripted, mistake: str) -> int:
+    best = [i for i, v in enumerate(values) if v == max(values)]
+    return best[0] if mistake == "argmax" or len(best) == 1 else best[rng.integers(len(best))]
+
+
+def _feg_variant(choices: list[tuple[int, float]], q: list[float], epsilon: float,
+                 mistake: str) -> dict[Outcome, float]:
+    """The exact distribution of a usual ``mistake`` of factored epsilon-greedy."""
+    def policy(rng: _Scripted) -> Choice:
+        values, meta = list(q), None
+        if choices and mistake != "no meta":
+            meta = choices[-1] if mistake == "lowest R" else choices[0]
+            values.append(meta[1])
+        explore = rng.random() < (1 - epsilon if mistake == "inverted" else epsilon)
+        if mistake == "never explore":
+            explore = False
+        if explore:
+            k = rng.integers(len(q) if mistake == "explore primitives" else len(values))
+        else:
+            k = _greedy_variant(values, rng, mistake)
+        if meta is not None and k == len(q):
+            return Choice(meta[0], True, meta[1])
+        return Choice(k, False, values[k])
+    return _policy_distribution(policy, epsilon if mistake != "inverted" else 1 - epsilon)
+
+
+_FEG_HINTS = {
+    "no meta": "the meta-action a_M is missing: when actions_at(state) is not empty, its "
+               "first choice is one more candidate, valued by its R",
+    "lowest R": "a_M is the root choice with the largest R: actions_at lists them by R, "
+                "largest first",
+    "never explore": "with probability epsilon pick a candidate uniformly at random",
+    "inverted": "explore with probability epsilon, not 1 - epsilon",
+    "explore primitives": "the random branch draws from the |A| + 1 candidates: a_M "
+                          "included",
+    "argmax": "ties among the best candidates are broken uniformly at random, not by the "
+              "first one",
+}
+
+
+def _sample(fn: Callable[..., object], state: tuple[int, ...], structure: SequenceStub,
+            q: np.ndarray, epsilon: float, seed: int, draws: int) -> dict[Outcome, float]:
+    """The share of each (action, meta) in ``draws`` calls of the student's ``fn``."""
+    rng = np.random.default_rng(seed)
+    counts: dict[Outcome, int] = {}
+    for _ in range(draws):
+        out = fn(state, structure, q.copy(), epsilon, rng)
+        if isinstance(out, Choice):
+            key = (out.action, out.meta)
+        elif isinstance(out, tuple) and len(out) == 2 and is_int(out[0]):
+            key = (int(out[0]), bool(out[1]))
+        else:
+            raise TypeError(f"return (action, meta), got {out!r}")
+        counts[key] = counts.get(key, 0) + 1
+    return {k: c / draws for k, c in counts.items()}
+
+
+def _same_distribution(got: dict[Outcome, float], want: dict[Outcome, float]) -> bool:
+    """Same support, and every share within 0.05 of its probability (about 4.5 standard
+    errors at 2,000 draws)."""
+    return set(got) == {k for k, p in want.items() if p > 0} and \
+        all(abs(got[k] - p) <= 0.05 for k, p in want.items() if p > 0)
+
+
+def check_factored_epsilon_greedy(policy: Callable[..., object], n_cases: int = 12,
+                                  seed: int = 0, draws: int = 2000) -> Verdict:
+    """Exercise: write ``policy(state, structure, q_values, epsilon, rng)``, FACTORED-epsilon-
+    GREEDY (Alg. 14), returning ``(action, meta)``.
+
+    The candidates are the primitive actions, valued ``q_values[a]``, plus the meta-action
+    a_M when ``structure.actions_at(state)`` is not empty: its first ``(action, R)``,
+    valued R. With probability ``epsilon`` a candidate is drawn uniformly (a_M included),
+    otherwise one of largest value, ties uniformly; ``meta`` says whether a_M was chosen.
+    The structure is a :class:`SequenceStub`. The check draws ``draws`` times with a seeded
+    ``rng`` on each of ``n_cases`` random cases plus two edge cases (no stored sequence;
+    a_M tied with the best primitive), and compares the shares of each (action, meta) with
+    the exact distribution of :func:`fest.learning.policies.factored_epsilon_greedy`.
+
+    Raises
+    ------
+    InvalidSettingsError
+        If ``n_cases`` or ``draws`` is not an integer >= 1.
+
+    Examples
+    --------
+    >>> def policy(state, structure, q_values, epsilon, rng):
+    ...     values = list(q_values)
+    ...     choices = structure.actions_at(state)
+    ...     if choices:
+    ...         values.append(choices[0][1])
+    ...     if rng.random() < epsilon:
+    ...         k = int(rng.integers(len(values)))
+    ...     else:
+    ...         best = [i for i, v in enumerate(values) if v == max(values)]
+    ...         k = best[int(rng.integers(len(best)))]
+    ...     if k == len(q_values):
+    ...         return choices[0][0], True
+    ...     return k, False
+    >>> check_factored_epsilon_greedy(policy)
+    [correct] factored epsilon-greedy: (action, meta) drawn as by Alg. 14 on 14 cases
+    """
+    n = check_int("n_cases", n_cases, minimum=1)
+    check_int("draws", draws, minimum=1)
+    rng = np.random.default_rng(seed)
+    settings = []
+    for _ in range(n):
+        A = int(rng.integers(2, 5))
+        q = rng.integers(-2, 3, size=A).astype(float)
+        choices = sorted({(int(rng.integers(A)), float(rng.integers(-2, 4)))
+                          for _ in range(int(rng.integers(0, 4)))}, key=lambda c: (-c[1], c[0]))
+        settings.append((choices, q, float(rng.choice([0.0, 0.2, 0.5, 1.0]))))
+    settings += [([], np.array([1.0, 3.0, 0.0]), 0.3),
+                 ([(0, 3.0), (2, 1.0)], np.array([1.0, 3.0, 0.0]), 0.3)]
+    labels = [f"random case {i + 1}" for i in range(n)] + ["no stored sequence",
+                                                           "a_M tied with the best action"]
+    cases = []
+    for i, (label, (choices, q, epsilon)) in enumerate(zip(labels, settings, strict=True)):
+        stub = SequenceStub(choices)
+        want = _policy_distribution(
+            lambda r, stub=stub, q=q, e=epsilon: factored_epsilon_greedy(
+                (0,), stub, q, e, r, check=False), epsilon)  # type: ignore[arg-type]
+        cases.append(Case(f"{label} (Q {q.tolist()}, actions_at {choices}, epsilon "
+                          f"{epsilon:g})", (policy, (0,), stub, q, epsilon, seed + i, draws),
+                          want, {hint: _feg_variant(choices, q.tolist(), epsilon, key)
+                                 for key, hint in _FEG_HINTS.items()}))
+    return check_function(
+        "factored epsilon-greedy", _sample, cases,
+        usage="call it as policy(state, structure, q_values, epsilon, rng) and return "
+              "(action, meta)",
+        read=lambda out, case: out, same=_same_distribution,
+        what="the distribution of Alg. 14",
+        otherwise="candidates: every primitive a valued Q(s, a), plus a_M valued by the R of "
+                  "actions_at(state)[0]; explore uniformly with probability epsilon, else a "
+                  "best candidate, ties at random",
+        passed=f"(action, meta) drawn as by Alg. 14 on {n + 2} cases")

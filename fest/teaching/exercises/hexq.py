@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
+
 import numpy as np
 
-from fest.checks import is_int
-from fest.learning.hexq import change_counts, variable_order
-from fest.teaching.exercises.base import Verdict
+from fest.checks import check_int, is_int
+from fest.learning.hexq import Transition, change_counts, variable_order
+from fest.teaching.exercises.base import Case, Verdict, check_function
 
-__all__ = ["check_first_optimal_episode", "check_level1_exits", "check_variable_order"]
+__all__ = ["check_first_optimal_episode", "check_first_optimal_episode_fn",
+           "check_level1_exits", "check_variable_order", "check_variable_order_fn"]
 
 
 def check_variable_order(transitions, variables, answer: object) -> Verdict:
@@ -135,3 +138,157 @@ def check_first_optimal_episode(steps: object, optimal: int, answer: object) -> 
     elif hits.size > 1 and answer in hits + 1:
         hint = "that episode is optimal, but an earlier one already was"
     return Verdict(name, False, f"{answer} is not the first optimal episode", hint)
+
+
+def _random_transitions(rng: np.random.Generator) -> tuple[list[Transition], int]:
+    """A seeded random exploration: each variable changes with its own probability."""
+    k = int(rng.integers(2, 6))
+    rates = rng.uniform(0.0, 0.9, size=k).round(1)
+    state, steps = tuple(int(v) for v in rng.integers(0, 3, size=k)), []
+    for _ in range(int(rng.integers(5, 40))):
+        nxt = tuple(int((v + 1) % 3) if rng.random() < p else v
+                    for v, p in zip(state, rates, strict=True))
+        steps.append(Transition(state, int(rng.integers(4)), 0.0, nxt, False))
+        state = nxt
+    return steps, k
+
+
+def _order_by(counts: Sequence[float], *, reverse_ties: bool = False) -> list[int]:
+    return sorted(range(len(counts)), key=lambda i: (-counts[i], -i if reverse_ties else i))
+
+
+def check_variable_order_fn(order: Callable[[list, int], object], n_cases: int = 20,
+                            seed: int = 0) -> Verdict:
+    """Exercise: write ``order(transitions, n_variables)``, HEXQ's variable order.
+
+    ``transitions`` are :class:`~fest.learning.hexq.Transition` (``state``, ``action``,
+    ``reward``, ``next_state``, ``terminated``) of an exploration; the function returns
+    the variable indices sorted by how many transitions change each one, most first, ties
+    in index order. The reference is :func:`fest.learning.hexq.variable_order`, on
+    ``n_cases`` seeded random explorations plus one where two variables tie and one without
+    any change.
+
+    Raises
+    ------
+    InvalidSettingsError
+        If ``n_cases`` is not an integer >= 1.
+
+    Examples
+    --------
+    >>> def order(transitions, n_variables):
+    ...     changes = [sum(t.state[i] != t.next_state[i] for t in transitions)
+    ...                for i in range(n_variables)]
+    ...     return sorted(range(n_variables), key=lambda i: -changes[i])
+    >>> check_variable_order_fn(order)
+    [correct] variable order: most often changing first, ties in index order, on 22 explorations
+    """
+    n = check_int("n_cases", n_cases, minimum=1)
+    rng = np.random.default_rng(seed)
+    runs = [_random_transitions(rng) for _ in range(n)]
+    tie = [Transition((0, 0, 0), 0, 0.0, (1, 0, 1), False),
+           Transition((1, 0, 1), 0, 0.0, (1, 1, 1), False)]
+    runs += [(tie, 3), ([Transition((0, 1), 0, 0.0, (0, 1), True)], 2)]
+    labels = [f"random exploration {i + 1}" for i in range(n)] + \
+        ["two variables tie", "nothing changes"]
+    cases = []
+    for label, (steps, k) in zip(labels, runs, strict=True):
+        counts = change_counts(steps, k)
+        values = [len({t.state[i] for t in steps} | {t.next_state[i] for t in steps})
+                  for i in range(k)]
+        from_start = [sum(t.next_state[i] != steps[0].state[i] for t in steps) for i in range(k)]
+        cases.append(Case(label, (list(steps), k), variable_order(steps, k), {
+            "level 1 is the variable that changes most often: sort in decreasing order":
+                sorted(range(k), key=lambda i: (counts[i], i)),
+            "ties keep the variables' order: the lower index first":
+                _order_by(counts, reverse_ties=True),
+            "count the transitions that change a variable, not the values it takes":
+                _order_by(values),
+            "compare each next state with its own state, not with the first state":
+                _order_by(from_start),
+            "return variable indices, most often changing first: not the change counts":
+                counts,
+        }))
+    return check_function(
+        "variable order", order, cases,
+        usage="call it as order(transitions, n_variables) and return a list of indices",
+        read=_indices,
+        what="HEXQ's order",
+        otherwise="count, per variable, the transitions whose next state has another value; "
+                  "sort by that count, most first",
+        passed=f"most often changing first, ties in index order, on {n + 2} explorations")
+
+
+def _indices(out: object, case: Case) -> list[int]:
+    if isinstance(out, (str, bytes)) or not hasattr(out, "__iter__") \
+            or not all(is_int(i) for i in out):  # type: ignore[union-attr]
+        raise ValueError(f"expected a list of variable indices, got {out!r}")
+    return [int(i) for i in out]  # type: ignore[union-attr]
+
+
+def _first_at_most(steps: Sequence[int], optimal: int) -> int | str:
+    """The reference: 1-based index of the first count <= ``optimal``, else "None" (a
+    string: a None mistake would mean "does not apply")."""
+    hits = np.flatnonzero(np.asarray(steps) <= optimal)
+    return int(hits[0]) + 1 if hits.size else "None"
+
+
+def _episode(out: object, case: Case) -> int | str:
+    if out is None:
+        return "None"
+    if not is_int(out):
+        raise ValueError(f"expected a whole number or None, got {out!r}")
+    return int(out)  # type: ignore[call-overload]
+
+
+def check_first_optimal_episode_fn(first_optimal: Callable[[list, int], object],
+                                   n_cases: int = 20, seed: int = 0) -> Verdict:
+    """Exercise: write ``first_optimal(steps, optimal)``: the first episode (counted from 1)
+    whose step count is at most ``optimal``, or None if none is.
+
+    The check runs it on ``n_cases`` seeded random learning curves plus a curve that never
+    gets there and one that is optimal from the first episode.
+
+    Raises
+    ------
+    InvalidSettingsError
+        If ``n_cases`` is not an integer >= 1.
+
+    Examples
+    --------
+    >>> def first_optimal(steps, optimal):
+    ...     return next((e for e, n in enumerate(steps, start=1) if n <= optimal), None)
+    >>> check_first_optimal_episode_fn(first_optimal)
+    [correct] first optimal episode: the first episode with steps <= the optimum on 22 curves
+    """
+    n = check_int("n_cases", n_cases, minimum=1)
+    rng = np.random.default_rng(seed)
+    curves = []
+    for _ in range(n):
+        optimal = int(rng.integers(5, 20))
+        decay = rng.uniform(0.5, 0.9)
+        noise = rng.integers(0, 4, size=int(rng.integers(5, 30)))
+        curves.append(([int(optimal + 60 * decay ** e + d) for e, d in enumerate(noise)],
+                       optimal))
+    curves += [([40, 30, 20], 15), ([15, 40, 15], 15)]
+    labels = [f"random curve {i + 1}" for i in range(n)] + ["a curve that never gets there",
+                                                           "optimal from the start"]
+    cases = []
+    for label, (steps, optimal) in zip(labels, curves, strict=True):
+        ref = _first_at_most(steps, optimal)
+        hits = [e for e, s in enumerate(steps, start=1) if s <= optimal]
+        cases.append(Case(label, (list(steps), optimal), ref, {
+            "episodes are counted from 1, as in the thesis figures":
+                ref - 1 if isinstance(ref, int) else None,
+            "that episode is optimal, but an earlier one already was":
+                hits[-1] if len(hits) > 1 else None,
+            "at most the optimum: an episode with exactly the optimal count counts":
+                _first_at_most(steps, optimal - 1),
+            "return None when no episode gets there": -1 if ref == "None" else None,
+        }))
+    return check_function(
+        "first optimal episode", first_optimal, cases,
+        usage="call it as first_optimal(steps, optimal) and return an episode number or None",
+        read=_episode, what="the first optimal episode",
+        otherwise="the first episode (from 1) whose steps are <= the optimal count; None if "
+                  "there is none",
+        passed=f"the first episode with steps <= the optimum on {n + 2} curves")

@@ -7,12 +7,14 @@ from collections.abc import Callable
 import numpy as np
 
 from fest.checks import check_int, is_int
+from fest.domains.taxi import LANDMARKS, TaxiEnv
 from fest.models.dp import policy_evaluation
 from fest.models.mdp import MDP
-from fest.teaching.exercises.base import Verdict, as_float, not_whole
+from fest.teaching.exercises.base import Case, Verdict, as_float, call, check_function, not_whole
 
 __all__ = ["check_bellman_backup", "check_expected_reward", "check_greedy_policy",
-           "check_policy_value", "check_state_count"]
+           "check_policy_value", "check_policy_value_fn", "check_state_count",
+           "check_taxi_valid_fn"]
 
 
 def _random_mdps(n: int, seed: int) -> list[MDP]:
@@ -73,20 +75,17 @@ def check_bellman_backup(backup: Callable[[MDP, np.ndarray, int], float],
         V[mdp.terminal] = 0.0
         Q = mdp.q_values(V)
         for s in range(mdp.n_states):
-            try:
-                value = as_float(backup(mdp, V.copy(), s))
-            except NotImplementedError:
-                raise
-            except Exception as err:  # a student's bug: report it, don't crash the check
-                return Verdict(name, False, f"your function raised {type(err).__name__}: {err}",
+            out, failed = call(name, backup, (mdp, V.copy(), s),
                                "call it as backup(mdp, V, s) and return one number")
-            expected = float(Q[:, s].max())
+            if failed is not None:
+                return failed
+            value = as_float(out)
             if value is None:
                 return Verdict(name, False, "your function must return a number",
                                "return max over actions of the expected one-step value")
-            if abs(value - expected) > 1e-6:
-                return Verdict(name, False, f"state {s}: got {value:.4f}, expected "
-                               f"{expected:.4f}", _backup_hint(mdp, V, s, value))
+            if abs(value - float(Q[:, s].max())) > 1e-6:
+                return Verdict(name, False, f"state {s}: {value:.4f} is not max_a Q(s, a)",
+                               _backup_hint(mdp, V, s, value))
     return Verdict(name, True, f"matches max_a Q(s, a) on {n_cases} random MDPs")
 
 
@@ -131,7 +130,7 @@ def check_greedy_policy(mdp: MDP, V: np.ndarray, policy: object) -> Verdict:
     if wrong.size:
         s = int(wrong[0])
         return Verdict(name, False, f"in state {mdp.states[s]} action {mdp.actions[pi[s]]} "
-                       f"is worth {Q[pi[s], s]:.4f} < best {Q[:, s].max():.4f}",
+                       "is worth less than another action",
                        "pick argmax_a of Q(s, a), computed from V with one backup")
     return Verdict(name, True, "every action attains the max of Q(s, .)")
 
@@ -156,9 +155,9 @@ def check_policy_value(mdp: MDP, policy: np.ndarray, values: object) -> Verdict:
     if np.allclose(v, expected, atol=1e-4):
         return Verdict(name, True, "V^pi solves the Bellman equation (2.1)")
     s = int(np.argmax(np.abs(v - expected)))
-    return Verdict(name, False, f"state {mdp.states[s]}: got {v[s]:.4f}, expected "
-                   f"{expected[s]:.4f}", "V = r_pi + gamma P_pi V: solve it, or iterate it "
-                   "until it stops changing; terminal states are 0")
+    return Verdict(name, False, f"state {mdp.states[s]}: {v[s]:.4f} is not V^pi",
+                   "V = r_pi + gamma P_pi V: solve it, or iterate it until it stops changing; "
+                   "terminal states are 0")
 
 
 def check_state_count(env, answer: object) -> Verdict:
@@ -184,3 +183,139 @@ def check_state_count(env, answer: object) -> Verdict:
         hint = (f"{product} is the product of the variables' sizes; some combinations are "
                 "invalid (read the domain's docstring)")
     return Verdict(name, False, f"{answer} is not the number of valid states", hint)
+
+
+def _solve_variant(mdp: MDP, policy: np.ndarray, mistake: str) -> np.ndarray | None:
+    """V of ``policy`` computed with a usual ``mistake`` (None if the system is singular)."""
+    states = np.arange(mdp.n_states)
+    P, r = mdp.P[policy, states].copy(), mdp.r[policy, states].copy()
+    gamma = 1.0 if mistake == "no gamma" else mdp.gamma
+    if mistake == "unweighted":
+        r = mdp.R[policy, states].sum(axis=1) if mdp.R.ndim == 3 else r
+    if mistake == "transposed":
+        P = P.T
+    if mistake != "terminal":
+        P[mdp.terminal], r[mdp.terminal] = 0.0, 0.0
+    try:
+        return np.linalg.solve(np.eye(mdp.n_states) - gamma * P, r)
+    except np.linalg.LinAlgError:
+        return None
+
+
+_POLICY_HINTS = {
+    "terminal": "terminal states have value 0: zero their rows of P_pi and r_pi before "
+                "solving",
+    "no gamma": "gamma is missing: V = r_pi + gamma P_pi V",
+    "transposed": "P_pi is transposed: row s of P_pi holds the probabilities of the next "
+                  "states of s",
+    "unweighted": "r_pi(s) weights the rewards R[a, s, s'] by P[a, s, s']: use mdp.r",
+}
+
+
+def _vector(out: object, case: Case) -> np.ndarray:
+    try:
+        v = np.asarray(out, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"expected one number per state, got {type(out).__name__}") from None
+    if v.shape != case.expected.shape:
+        raise ValueError(f"expected {case.expected.size} values (one per state), got shape "
+                         f"{v.shape}")
+    return v
+
+
+def check_policy_value_fn(evaluate: Callable[[MDP, np.ndarray], object], n_cases: int = 20,
+                          seed: int = 0) -> Verdict:
+    """Exercise: write ``evaluate(mdp, policy)``, the value ``V^pi`` of a fixed policy (2.1).
+
+    ``policy[s]`` is the action index taken in state ``s``; terminal states have value 0.
+    The reference is :func:`fest.models.dp.policy_evaluation`, on ``n_cases`` seeded random
+    MDPs and policies (rewards that are not zero) plus the single-state MDP.
+
+    Raises
+    ------
+    InvalidSettingsError
+        If ``n_cases`` is not an integer >= 1.
+
+    Examples
+    --------
+    >>> def evaluate(mdp, policy):
+    ...     states = np.arange(mdp.n_states)
+    ...     P, r = mdp.P[policy, states].copy(), mdp.r[policy, states].copy()
+    ...     P[mdp.terminal], r[mdp.terminal] = 0.0, 0.0
+    ...     return np.linalg.solve(np.eye(mdp.n_states) - mdp.gamma * P, r)
+    >>> check_policy_value_fn(evaluate)
+    [correct] policy value: V^pi solves the Bellman equation (2.1) on 21 MDPs
+    >>> check_policy_value_fn(lambda mdp, policy: np.zeros(mdp.n_states)).hint[:24]
+    'V = r_pi + gamma P_pi V:'
+    """
+    n = check_int("n_cases", n_cases, minimum=1)
+    rng = np.random.default_rng(seed + 2)
+    mdps = [*_random_mdps(n, seed), MDP(P=[[[1.0]]], R=[[[2.0]]], gamma=0.5)]
+    cases = []
+    for i, mdp in enumerate(mdps):
+        policy = rng.integers(mdp.n_actions, size=mdp.n_states)
+        cases.append(Case(f"random MDP {i + 1}" if i < n else "a one-state MDP",
+                          (mdp, policy.copy()), policy_evaluation(mdp, policy),
+                          {hint: _solve_variant(mdp, policy, key)
+                           for key, hint in _POLICY_HINTS.items()}))
+    return check_function(
+        "policy value", evaluate, cases,
+        usage="call it as evaluate(mdp, policy) and return one value per state",
+        read=_vector, same=lambda got, want: np.allclose(got, want, atol=1e-6),
+        what="V^pi", otherwise="V = r_pi + gamma P_pi V: solve it, or iterate it until it "
+                               "stops changing; terminal states are 0",
+        passed=f"V^pi solves the Bellman equation (2.1) on {n + 1} MDPs",
+        errors={np.linalg.LinAlgError: "the linear system is singular: is gamma missing "
+                                       "(V = r_pi + gamma P_pi V)?"})
+
+
+def check_taxi_valid_fn(is_valid: Callable[[tuple, str], object]) -> Verdict:
+    """Exercise: write ``is_valid(state, destination)``: can the taxi state happen?
+
+    ``state`` is ``(Dest, Pass, x, y)`` as value indices of ``make("taxi").variables``;
+    ``destination`` is the instance's real destination (a landmark name). The reference is
+    ``TaxiEnv(destination=...).valid_states()``, on all 500 combinations of each of the four
+    destinations.
+
+    Examples
+    --------
+    >>> from fest.domains.taxi import LANDMARKS
+    >>> def is_valid(state, destination):
+    ...     dest, passenger, x, y = state
+    ...     d = "RGBY".index(destination)
+    ...     if passenger == 4:  # T: riding
+    ...         return dest == d
+    ...     if passenger != dest:
+    ...         return False
+    ...     return passenger != d or LANDMARKS[destination] == (x + 1, y + 1)
+    >>> check_taxi_valid_fn(is_valid)
+    [correct] taxi valid states: the right 500 combinations for each of 4 destinations
+    """
+    names = list(LANDMARKS)
+    cases = []
+    for d in names:
+        env = TaxiEnv(passenger=names[names.index(d) - 1], destination=d)
+        combos = [tuple(int(i) for i in c) for c in np.ndindex(*(len(v) for v in env.variables))]
+        valid = set(env.valid_states())
+        dest = names.index(d)
+        T = len(env.variables[1]) - 1
+        delivered = {s for s in valid if s[1] != T and s[0] == s[1] == dest}
+        cases.append(Case(f"destination {d}", (d, combos), [s in valid for s in combos], {
+            "every combination is accepted: Dest is the current target, and most "
+            "combinations cannot happen": [True] * len(combos),
+            "the delivered state is missing: Pass = Dest = the destination, the taxi at it":
+                [s in valid - delivered for s in combos],
+            "the passenger waits only where Dest says, Pass = Dest; and while riding, Dest "
+            "is the destination": [s in valid or s[1] == T for s in combos],
+            "a passenger waiting at the destination is delivered already: only the taxi "
+            "at it is valid": [s in valid or (s[0] == s[1] == dest) for s in combos],
+        }))
+    return check_function(
+        "taxi valid states", lambda d, combos: [bool(is_valid(s, d)) for s in combos], cases,
+        usage="call it as is_valid(state, destination) with state = (Dest, Pass, x, y) "
+              "indices; return True or False",
+        read=lambda out, case: out,         what="the set of valid states",
+        otherwise="waiting: Pass = Dest = a landmark other than the destination; riding: Pass "
+                  "= T and Dest = the destination; delivered: Pass = Dest = the destination "
+                  "with the taxi at it",
+        passed="the right 500 combinations for each of 4 destinations")

@@ -6,14 +6,24 @@ new domain and the parents in its DBNs (11).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from fest.checks import is_int, is_real
+from fest.domains import make
 from fest.models.dp import value_iteration
-from fest.teaching.exercises.base import Verdict, as_float, not_whole
+from fest.teaching.exercises.base import (
+    Case,
+    Verdict,
+    as_float,
+    check_function,
+    not_whole,
+    read_whole,
+)
 
-__all__ = ["check_continuation_units", "check_loglog_slope", "check_optimal_start_value",
-           "check_parents"]
+__all__ = ["check_continuation_units", "check_continuation_units_fn", "check_loglog_slope",
+           "check_optimal_start_value", "check_parents", "check_parents_fn"]
 
 
 def check_loglog_slope(x: object, y: object, answer: object) -> Verdict:
@@ -140,3 +150,88 @@ def check_parents(fmdp, action: str, variable: str, answer: object) -> Verdict:
             if variable not in fmdp.dbns[fmdp.actions.index(action)].cpts
             else "list every variable tested anywhere in the CPT tree of this variable")
     return Verdict(name, False, f"{sorted(given)} is not the parent set", hint)
+
+
+def check_continuation_units_fn(units: Callable[[object], object]) -> Verdict:
+    """Exercise: write ``units(env)``, the units of one continuation tuple ``<s, xi, R>`` of
+    the flat EST in a distractors domain ``env`` (docs/internals.md#size-units).
+
+    The check runs it on distractor domains the notebook does not build: bases taxi,
+    room and coffee with k = 0, 1, 5, 17 and 64.
+
+    Examples
+    --------
+    >>> check_continuation_units_fn(lambda env: len(env.variables) + 2)
+    [correct] continuation units: k + 2 units per tuple on 15 domains
+    >>> check_continuation_units_fn(lambda env: len(env.variables)).hint
+    'a tuple also stores its eligibility xi and its return R'
+    """
+    cases = []
+    for base in ("taxi", "room", "coffee"):
+        for k in (0, 1, 5, 17, 64):
+            env = make("distractors", base=base, k=k)
+            n, n_base = len(env.variables), len(env.base_env.variables)
+            cases.append(Case(f"{base} with k = {k}", (env,), n + 2, {
+                "a tuple also stores its eligibility xi and its return R": n,
+                "the distractors are part of the state: the flat EST stores every one of "
+                "them": n_base + 2 if k else None,
+                "the base variables are stored too": n - n_base + 2,
+            }))
+    return check_function(
+        "continuation units", units, cases,
+        usage="call it as units(env) and return a whole number", read=read_whole,
+        what="the units of one tuple",
+        otherwise="a tuple stores the whole state, one unit per variable, then xi and R",
+        passed=f"k + 2 units per tuple on {len(cases)} domains")
+
+
+def _cpt_root(fmdp, action: str, variable: str) -> set[str]:
+    tree = fmdp.dbns[fmdp.actions.index(action)].cpts.get(variable)
+    return {variable} if tree is None or tree.is_leaf else {tree.variable.name}
+
+
+def check_parents_fn(parents: Callable[[object, str, str], object]) -> Verdict:
+    """Exercise: write ``parents(fmdp, action, variable)``, the set of names of the
+    variables at time t that ``variable``'s next value depends on under ``action``.
+
+    A variable without a CPT under the action persists (its parent is itself); otherwise
+    the parents are the variables its CPT tree tests. The reference is
+    :meth:`fest.models.factored.ActionDBN.parents`, on every (action, variable) of the
+    coffee, taxi and room models.
+
+    Examples
+    --------
+    >>> def parents(fmdp, action, variable):
+    ...     cpt = fmdp.dbns[fmdp.actions.index(action)].cpts.get(variable)
+    ...     return {variable} if cpt is None else {v.name for v in cpt.tested_variables()}
+    >>> check_parents_fn(parents)
+    [correct] DBN parents: every parent set of 3 models
+    """
+    cases = []
+    for name in ("coffee", "taxi", "room"):
+        fmdp = make(name).fmdp
+        for action, dbn in zip(fmdp.actions, fmdp.dbns, strict=True):
+            for var in fmdp.variables:
+                expected = set(dbn.parents(var.name))
+                cases.append(Case(f"{name}, {var.name}' under {action}",
+                                  (fmdp, action, var.name), expected, {
+                    "a variable without a CPT persists: its only parent is itself":
+                        set() if var.name not in dbn.cpts else None,
+                    "list every variable tested anywhere in the CPT tree, not only at its "
+                    "root": _cpt_root(fmdp, action, var.name),
+                    "only the variables the CPT tests are parents, not every variable":
+                        {v.name for v in fmdp.variables},
+                }))
+    return check_function(
+        "DBN parents", parents, cases,
+        usage="call it as parents(fmdp, action, variable) and return a set of names",
+        read=_names, what="the parent set",
+        otherwise="the variables tested anywhere in the CPT tree of the variable under the "
+                  "action; itself when it has no CPT",
+        passed="every parent set of 3 models")
+
+
+def _names(out: object, case: Case) -> set[str]:
+    if isinstance(out, str) or not hasattr(out, "__iter__"):
+        raise ValueError(f"expected a set of variable names, got {out!r}")
+    return {str(v) for v in out}  # type: ignore[union-attr]

@@ -19,7 +19,7 @@ from fest.checks import check_int
 from fest.models.factored import ActionDBN, FactoredMDP
 from fest.models.sdp import merge, prime, regress
 from fest.models.tree import Tree, Variable
-from fest.teaching.exercises.base import Verdict, as_float
+from fest.teaching.exercises.base import Diagnosis, Verdict, as_float, call
 
 __all__ = ["check_merge_max", "check_regress_one"]
 
@@ -50,12 +50,9 @@ def _states(variables: Sequence[Variable]) -> list[dict[str, Any]]:
 
 def _run(name: str, fn: Callable[..., Any], args: tuple, usage: str) -> Tree | Verdict:
     """``fn(*args)`` if it returns a Tree, else the verdict saying what went wrong."""
-    try:
-        out = fn(*args)
-    except NotImplementedError:
-        raise
-    except Exception as err:  # a student's bug: report it, don't crash the check
-        return Verdict(name, False, f"your function raised {type(err).__name__}: {err}", usage)
+    out, failed = call(name, fn, args, usage)
+    if failed is not None:
+        return failed
     if not isinstance(out, Tree):
         return Verdict(name, False, f"your function returned {type(out).__name__}, not a Tree",
                        "build the result with Tree.leaf(value) and Tree.node(variable, "
@@ -88,30 +85,14 @@ def _found(got: float | None) -> str:
     return "no number" if got is None else f"{got:.4g}"
 
 
-class _Failures:
-    """The wrong cases of one check: where the first one differs, and which of the usual
-    mistakes explain every one of them (one case alone can fit two mistakes)."""
+class _Failures(Diagnosis):
+    """The wrong cases of one check, each compared with the usual mistakes on every state."""
 
-    def __init__(self) -> None:
-        self.where = ""
-        self.candidates: list[str] | None = None
-
-    def __bool__(self) -> bool:
-        return self.candidates is not None
-
-    def add(self, case: str, states: list[dict[str, Any]], got: Sequence[float | None],
-            want: Sequence[float], mistakes: dict[str, np.ndarray]) -> None:
-        fits = [hint for hint, wrong in mistakes.items() if _same(got, wrong.tolist())]
-        if self.candidates is None:
-            i = _first_difference(got, want)
-            self.where = f"{case}, state {states[i]}: your tree gives {_found(got[i])}"
-            self.candidates = fits
-        else:
-            self.candidates = [hint for hint in self.candidates if hint in fits]
-
-    def verdict(self, name: str, what: str, otherwise: str) -> Verdict:
-        hint = self.candidates[0] if self.candidates else otherwise
-        return Verdict(name, False, f"{self.where}, which is not {what}", hint)
+    def add_values(self, case: str, states: list[dict[str, Any]], got: Sequence[float | None],
+                   want: Sequence[float], mistakes: dict[str, np.ndarray]) -> None:
+        i = _first_difference(got, want)
+        self.add(f"{case}, state {states[i]}: your tree gives {_found(got[i])}",
+                 [hint for hint, wrong in mistakes.items() if _same(got, wrong.tolist())])
 
 
 def check_merge_max(merge_max: Callable[[Tree, Tree], Tree], n_cases: int = 20,
@@ -156,7 +137,7 @@ def check_merge_max(merge_max: Callable[[Tree, Tree], Tree], n_cases: int = 20,
         if _same(got, want):
             continue
         x, y = (np.array(_values(t, states), dtype=float) for t in (a, b))
-        failure.add(f"random pair {case + 1}", states, got, want, {
+        failure.add_values(f"random pair {case + 1}", states, got, want, {
             "you added the leaves (sum): Merge with max keeps the larger one": x + y,
             "you kept the smaller leaf (min): take the max": np.minimum(x, y),
             "your tree is the first tree: a leaf of the merge must look at both trees": x,
@@ -220,7 +201,7 @@ def check_regress_one(regress_one: Callable[[Tree, Tree, float], Tree], n_cases:
         value = {x: V.evaluate({X.name: x}) for x in X.values}
         dists = [cpt.evaluate(s) for s in states]
         expect = np.array([sum(p * value[x] for x, p in d.items()) for d in dists])
-        failure.add(f"random CPT {case + 1}", states, got, want, {
+        failure.add_values(f"random CPT {case + 1}", states, got, want, {
             "gamma is missing: discount the value of the next state": expect,
             "you ignored the CPT probabilities: weight each next value of X by its "
             "probability": gamma * np.array([np.mean([value[x] for x in d]) for d in dists]),

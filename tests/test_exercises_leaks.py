@@ -1,0 +1,187 @@
+"""The answer checks of notebooks 01-11: two wrong answers of the usual kinds each get their
+hint, and no not-yet verdict shows the expected answer (a student could copy it)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import fest
+from fest.domains.taxi import TaxiLocEnv
+from fest.learning.hexq import Transition
+from fest.models.dp import value_iteration
+from fest.models.factored import Variable
+from fest.models.mdp import MDP
+from fest.settings import Settings
+from fest.structures.factored_est import FactoredEST
+from fest.structures.history import History, history_diff
+from fest.teaching import exercises as ex
+
+MDP3 = MDP(P=[[[0.2, 0.8, 0.0], [0.0, 0.5, 0.5], [0, 0, 1]],
+              [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0, 0, 1]]],
+           R=[[[1.0, 2.0, 0.0], [0.0, 0.0, 10.0], [0, 0, 0]], [[0, 0, 3.0], [0, 0, 0], [0, 0, 0]]],
+           gamma=0.9, terminal=[2])
+POLICY = np.array([0, 0, 0])
+V_PI = np.linalg.solve(np.eye(3) - 0.9 * np.where([[1], [1], [0]], MDP3.P[0], 0.0),
+                       np.where([1, 1, 0], MDP3.r[0], 0.0))
+TINY = History([(0,), (1,), (2,), (1,), (3,)], [0, 1, 2, 3], [-1.0, -1.0, -1.0, 10.0])
+XS = [Variable("a", (0, 1)), Variable("b", (0, 1, 2)), Variable("c", (0, 1))]
+STEPS = [Transition((0, 0, 0), 0, 0.0, (0, 1, 0), False),
+         Transition((0, 1, 0), 1, 0.0, (1, 2, 0), False),
+         Transition((1, 2, 0), 0, 0.0, (1, 0, 0), True)]
+RESULTS = pd.DataFrame({"reading": "w", "domain": "taxi", "method": "q",
+                        "run": [0, 0, 0, 1, 1, 1], "episode": [1, 2, 3] * 2,
+                        "steps": [90.0, 20.0, 16.0, 70.0, 30.0, 14.0]})
+COFFEE = fest.make("coffee")
+V_COFFEE = value_iteration(COFFEE.to_mdp(), theta=1e-10).values
+START = sum(p * V_COFFEE[COFFEE.state_index(o)] for o, p in COFFEE.initial_distribution())
+
+
+def fest_of(*histories):
+    f = FactoredEST(Settings())
+    for h in histories:
+        f.add_history(h)
+    return f
+
+
+# (the wrong verdict, the expected answer as the student would see it, hint or message text)
+CASES = {
+    "expected reward, unweighted": (lambda: ex.check_expected_reward(MDP3, 0, 0, 3.0),
+                                    "1.8", "without weighting"),
+    "expected reward, other": (lambda: ex.check_expected_reward(MDP3, 0, 0, 1.0),
+                               "1.8", "weight each next state"),
+    "greedy, one state wrong": (lambda: ex.check_greedy_policy(
+        MDP3, V_PI, np.where(MDP3.q_values(V_PI).argmax(0) == 0, 1, 0) * [1, 1, 0]),
+        f"{MDP3.q_values(V_PI)[:, 0].max():.4f}", "argmax"),
+    "greedy, out of range": (lambda: ex.check_greedy_policy(MDP3, V_PI, [0, 5, 0]),
+                             "[1, 0", "action indices"),
+    "policy value, off": (lambda: ex.check_policy_value(MDP3, POLICY, V_PI + np.array([0, 1, 0])),
+                          f"{V_PI[1]:.4f}", "terminal states are 0"),
+    "policy value, short": (lambda: ex.check_policy_value(MDP3, POLICY, V_PI[:2]),
+                            f"{V_PI[0]:.4f}", "expected 3 values"),
+    "policy value, all zeros": (lambda: ex.check_policy_value(MDP3, POLICY, np.zeros(3)),
+                                f"{V_PI[0]:.4f}", "solve it"),
+    "state count, product": (lambda: ex.check_state_count(fest.make("taxi"), 500),
+                             "101", "product"),
+    "state count, other": (lambda: ex.check_state_count(fest.make("taxi"), 100), "101",
+                           "count env.valid_states()"),
+    "Q update, target": (lambda: ex.check_q_update(1.0, 2.0, [3.0, 5.0], 0.1, 0.9, 6.5),
+                         "1.55", "step alpha"),
+    "Q update, mean": (lambda: ex.check_q_update(1.0, 2.0, [3.0, 5.0], 0.1, 0.9, 1.46),
+                       "1.55", "not their mean"),
+    "Boltzmann, no tau": (lambda: ex.check_boltzmann_probabilities(
+        [0.0, 1.0], 0.5, [1 / (1 + np.e), np.e / (1 + np.e)]), "0.1192", "temperature"),
+    "Boltzmann, unnormalised": (lambda: ex.check_boltzmann_probabilities(
+        [0.0, 1.0], 0.5, [1.0, np.e ** 2]), "0.1192", "add up to 1"),
+    "probable histories, first visit": (lambda: ex.check_probable_histories(
+        TINY, 0.9, {(0,): [0, 1, 2, 3], (1,): [3], (2,): [2, 3]}), "[0, 3]", "first visit"),
+    "probable histories, missing": (lambda: ex.check_probable_histories(
+        TINY, 0.9, {(0,): [0, 3]}), "(2,)", "one entry per distinct state"),
+    "stored return, mean": (lambda: ex.check_est_stored_return(
+        [History([(0,), (1,)], [1], [2.0]), History([(0,), (1,)], [1], [6.0])],
+        Settings(alpha=0.25), (1,), (0,), 4.0), "3", "not the mean"),
+    "stored return, last": (lambda: ex.check_est_stored_return(
+        [History([(0,), (1,)], [1], [2.0]), History([(0,), (1,)], [1], [6.0])],
+        Settings(alpha=0.25), (1,), (0,), 6.0), "3", "does not replace"),
+    "state diff, old values": (lambda: ex.check_state_diff(
+        (2, 2, 3, 0), (1, 4, 3, 0), [(0, 2), (1, 2)]), "(0, 1), (1, 4)", "old values"),
+    "state diff, extra": (lambda: ex.check_state_diff(
+        (2, 2, 3, 0), (1, 4, 3, 0), [(0, 1), (1, 4), (2, 3)]), "(0, 1), (1, 4)}",
+        "only the variables"),
+    "replayed state, off by one": (lambda: ex.check_replayed_state(
+        history_diff(History([(0, 0), (1, 0), (1, 1), (1, 2)], [0, 1, 1], [0.0] * 3)), 2,
+        (1, 2)), "(1, 1)", "off by one"),
+    "replayed state, other": (lambda: ex.check_replayed_state(
+        history_diff(History([(0, 0), (1, 0), (1, 1), (1, 2)], [0, 1, 1], [0.0] * 3)), 2,
+        (0, 2)), "(1, 1)", "apply the first k"),
+    "factored count, flat": (lambda: ex.check_factored_count(
+        History([(0, 0, 0), (1, 0, 0), (1, 1, 0)], [0, 1], [0.0, 0.0]), 9), "7", "flat"),
+    "factored count, half": (lambda: ex.check_factored_count(
+        History([(0, 0), (1, 0), (1, 1)], [0, 1], [0.0, 0.0]), 4), "6", "two things"),
+    "tree edges, no sharing": (lambda: ex.check_tree_edges(
+        [(0, 1, 2), (0, 1, 3), (1, 1, 2)], 9), "7", "shared prefix"),
+    "tree edges, other": (lambda: ex.check_tree_edges([(0, 1, 2), (0, 1, 3), (1, 1, 2)], 6),
+                          "7", "walk each state"),
+    "F-EST size, EST": (lambda: ex.check_fest_size(
+        History([(2, 2, 2, 3), (2, 2, 3, 3), (2, 2, 3, 2)], [2, 1], [-1.0, -1.0]), 18),
+        "21", "EST size"),
+    "F-EST size, other": (lambda: ex.check_fest_size(
+        History([(2, 2, 2, 3), (2, 2, 3, 3), (2, 2, 3, 2)], [2, 1], [-1.0, -1.0]), 20),
+        "21", "graph node 2"),
+    "decays, off by one": (lambda: ex.check_decays_until_pruned(0.95, 0.01, 89), "90",
+                           "off by one"),
+    "decays, other": (lambda: ex.check_decays_until_pruned(0.95, 0.01, 50), "90",
+                      "smallest n"),
+    "conflation, percent": (lambda: ex.check_conflation_share(fest_of(
+        History([(0, 0), (1, 0), (1, 1), (0, 0)], [0, 0, 0], [0.0] * 3),
+        History([(0, 0), (2, 0), (2, 2), (0, 0)], [0, 0, 0], [0.0] * 3)), 50), "0.5",
+        "percentage"),
+    "conflation, other": (lambda: ex.check_conflation_share(fest_of(
+        History([(0, 0), (1, 0), (1, 1), (0, 0)], [0, 0, 0], [0.0] * 3),
+        History([(0, 0), (2, 0), (2, 2), (0, 0)], [0, 0, 0], [0.0] * 3)), 0.25), "0.5",
+        "divide by all graph entries"),
+    "variable order, reversed": (lambda: ex.check_variable_order(STEPS, XS, ["c", "a", "b"]),
+                                 "['b', 'a', 'c']", "decreasing"),
+    "variable order, missing": (lambda: ex.check_variable_order(STEPS, XS, ["b", "a"]),
+                                "'b', 'a', 'c'", "every variable once"),
+    "level-1 exits, moves": (lambda: ex.check_level1_exits(
+        TaxiLocEnv(), "loc", {(23, "pickup"), (20, "putdown"), (22, "east")}),
+        "[(20, 'putdown'), (23, 'pickup')]", "moves"),
+    "level-1 exits, no end": (lambda: ex.check_level1_exits(TaxiLocEnv(), "loc",
+                                                            {(23, "pickup")}),
+                              "(20, 'putdown')", "ends the episode"),
+    "first optimal, zero-based": (lambda: ex.check_first_optimal_episode(
+        [300, 40, 15, 20, 14], 15, 2), "3", "from 1"),
+    "first optimal, later": (lambda: ex.check_first_optimal_episode(
+        [300, 40, 15, 20, 14], 15, 5), "3", "earlier"),
+    "mean curve, over episodes": (lambda: ex.check_mean_curve(
+        RESULTS, "w", "taxi", "q", "steps", [42.0, 38.0]), "80", "over runs"),
+    "mean curve, off": (lambda: ex.check_mean_curve(
+        RESULTS, "w", "taxi", "q", "steps", [80.0, 25.0, 16.0]), "15", "select the rows"),
+    "bootstrap, spread": (lambda: ex.check_bootstrap_ci(
+        np.arange(12.0), (0.3, 10.7)), "expected about", "mean"),
+    "bootstrap, narrow": (lambda: ex.check_bootstrap_ci(
+        np.arange(12.0), (5.0, 6.0)), "expected about", "2.5 and 97.5"),
+    "window, last left out": (lambda: ex.check_window_means(
+        RESULTS, "w", "taxi", "q", "steps", 2, 3, [20.0, 30.0]), "18", "include it"),
+    "window, other": (lambda: ex.check_window_means(
+        RESULTS, "w", "taxi", "q", "steps", 2, 3, [1.0, 2.0]), "18", "group by run"),
+    "slope, linear": (lambda: ex.check_loglog_slope([1, 10, 100], [3, 30, 300], 3.0), "1 (",
+                      "linear axes"),
+    "slope, swapped": (lambda: ex.check_loglog_slope([1, 10, 100], [1, 100, 10000], 0.5),
+                       "2 (", "swapped"),
+    "units, no xi": (lambda: ex.check_continuation_units(
+        fest.make("distractors", base="taxi", k=32), 36), "38", "xi and its return"),
+    "units, base": (lambda: ex.check_continuation_units(
+        fest.make("distractors", base="taxi", k=32), 6), "38", "distractors are part"),
+    "start value, first start": (lambda: ex.check_optimal_start_value(
+        COFFEE, V_COFFEE[COFFEE.state_index(COFFEE.initial_distribution()[0][0])]),
+        f"{START:.4f}", "initial_distribution"),
+    "start value, other": (lambda: ex.check_optimal_start_value(COFFEE, 0.0),
+                           f"{START:.4f}", "value_iteration"),
+    "parents, only itself": (lambda: ex.check_parents(
+        COFFEE.fmdp, "DeliverCoffee", "HOC", {"HOC"}), "'L'", "CPT tree"),
+    "parents, persists": (lambda: ex.check_parents(COFFEE.fmdp, "DeliverCoffee", "U", set()),
+                          "{'U'}", "itself"),
+}
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_a_wrong_answer_gets_its_hint_without_the_expected_value(name):
+    make, answer, hint = CASES[name]
+    verdict = make()
+    assert not verdict, verdict
+    assert hint in verdict.hint + verdict.message, verdict
+    assert answer not in repr(verdict), verdict
+
+
+def test_the_reference_answers_pass():
+    assert ex.check_expected_reward(MDP3, 0, 0, 0.2 * 1 + 0.8 * 2)
+    assert ex.check_policy_value(MDP3, POLICY, V_PI)
+    assert ex.check_greedy_policy(MDP3, V_PI, MDP3.q_values(V_PI).argmax(0))
+    assert ex.check_tree_edges([(0, 1, 2), (0, 1, 3), (1, 1, 2)], 7)
+    assert ex.check_factored_count(History([(0, 0), (1, 0), (1, 1)], [0, 1], [0.0, 0.0]), 6)
+    assert ex.check_optimal_start_value(COFFEE, START)
+    assert ex.check_window_means(RESULTS, "w", "taxi", "q", "steps", 2, 3, [18.0, 22.0])
+    assert ex.check_probable_histories(TINY, 0.9, {(0,): [0, 3], (1,): [3], (2,): [2, 3]})
