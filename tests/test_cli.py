@@ -261,7 +261,9 @@ def _svg_texts(path: Path) -> list[str]:
                                   ["cpt", "coffee", "DeliverCoffee", "HOC"],
                                   ["reward", "coffee", "DeliverCoffee"],
                                   ["vtree", "coffee"], ["vtree", "example"],
-                                  ["ptree", "coffee"], ["ptree", "example"]])
+                                  ["ptree", "coffee"], ["ptree", "example"],
+                                  ["est", "coffee"], ["fest", "room", "--episodes", "2"],
+                                  ["tree", "taxi", "--seed", "1"], ["graph", "taxi"]])
 def test_draw_writes_a_png(argv: list[str], tmp_path: Path,
                            capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "figure.png"
@@ -270,7 +272,23 @@ def test_draw_writes_a_png(argv: list[str], tmp_path: Path,
     data = out.read_bytes()
     assert data[:8] == PNG_MAGIC and data[12:16] == b"IHDR"
     width, height = int.from_bytes(data[16:20], "big"), int.from_bytes(data[20:24], "big")
-    assert width >= 300 and height >= 300
+    assert width >= 200 and height >= 200  # sized from its content: a small tree is small
+
+
+def test_draw_est_svg_keeps_text_and_names_the_learner(tmp_path: Path) -> None:
+    out = tmp_path / "est.svg"
+    assert main(["draw", "est", "taxi", "--episodes", "2", "--seed", "3", str(out)]) == 0
+    shown = _svg_texts(out)
+    assert any(t.startswith("taxi: EST after 2 episodes (working reading)") for t in shown)
+    assert "the path the cursor follows" in shown
+    assert any(t.startswith("<") and "R=" in t for t in shown)  # continuations as text
+
+
+@pytest.mark.parametrize("flag", ["--episodes", "--seed"])
+def test_draw_refuses_a_bad_learner_option(flag: str, tmp_path: Path,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["draw", "est", "taxi", flag, "-1", str(tmp_path / "x.png")]) == 2
+    assert flag in capsys.readouterr().err
 
 
 def test_draw_dbn_svg_labels_each_variable_at_t_and_t_plus_1(tmp_path: Path) -> None:

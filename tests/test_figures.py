@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 
+import matplotlib.colors
 import numpy as np
 import pandas as pd
 import pytest
@@ -16,11 +17,13 @@ from fest.errors import InvalidSettingsError, UnknownNameError
 from fest.experiments.stats import bootstrap_band, bootstrap_means, episode_matrix, moving_average
 from fest.teaching.figures import (
     BAND_LABEL,
+    FIGURE_DPI,
     FIGURES,
     draw_figure,
     figures_with_results,
     write_figures,
 )
+from fest.teaching.legibility import check_legibility
 
 RUNS, EPISODES = 4, 6
 
@@ -196,8 +199,44 @@ def test_smoothing_and_omitting_the_first_episode_are_stated() -> None:
 
 def test_all_truncated_panel_says_so() -> None:
     results = synthetic_results(readings=("literal",)).assign(truncated=True)
-    texts = [t.get_text() for t in draw_figure(results, "4.7", n_boot=20).axes[0].texts]
-    assert any("every episode truncated" in t for t in texts)
+    ax = draw_figure(results, "4.7", n_boot=20).axes[0]
+    assert any("every episode truncated" in t.get_text() for t in ax.texts)
+    assert not ax.get_lines() and not ax.get_xticks().size  # said in an empty axes
+
+
+@pytest.mark.parametrize("number", list(FIGURES))
+def test_every_chapter4_figure_is_legible(number: str) -> None:
+    """The legibility rule at the dpi of the files and of the notebooks, one panel empty."""
+    results = synthetic_results(episodes=50)
+    literal = results["reading"] == "literal"
+    results.loc[literal & (results["domain"] == "taxi"), "truncated"] = True
+    for readings in (None, ["working"]):  # two panels, and one (as the full results)
+        fig = draw_figure(results, number, readings=readings, n_boot=20)
+        for dpi in (FIGURE_DPI, 100):
+            report = check_legibility(fig, dpi=dpi)
+            assert report.ok, f"Fig. {number} ({readings}) at {dpi} dpi: {report}"
+
+
+def test_figures_tell_methods_apart_and_count_episodes_in_integers() -> None:
+    fig = draw_figure(synthetic_results(episodes=50), "4.7", n_boot=20)  # sizes, taxi
+    ax = fig.axes[1]
+    est, fest = (line for line in ax.get_lines() if line.get_label() in ("EST", "factored-EST"))
+    assert est.get_linestyle() != fest.get_linestyle() and est.get_marker() != fest.get_marker()
+    assert all(float(t).is_integer() for t in ax.get_xticks())
+    assert ax.get_legend() is None and len(fig.legends) == 1  # the legend is below the panels
+
+
+def test_log_ticks_are_plain_numbers() -> None:
+    fig = draw_figure(synthetic_results(), "4.4", n_boot=20)
+    fig.canvas.draw()
+    labels = [t.get_text() for t in fig.axes[0].get_yticklabels() if t.get_text()]
+    assert labels and all(label.isdigit() for label in labels)
+
+
+def test_timing_figures_say_what_was_measured() -> None:
+    fig = draw_figure(synthetic_results(), "4.9", n_boot=20)
+    assert "wall-clock" in fig._suptitle.get_text()
+    assert "wall clock" not in fig.axes[0].get_ylabel()
 
 
 def test_figures_with_results_are_those_with_a_curve() -> None:
@@ -223,3 +262,24 @@ def test_draw_figure_validates() -> None:
         draw_figure(results, "4.99")
     with pytest.raises(InvalidSettingsError, match=r"no results for figure 4\.21"):
         draw_figure(results[results.domain != "taxi-loc"], "4.21")
+
+
+def test_the_claims_picture_is_a_legible_grid_of_verdicts() -> None:
+    from pathlib import Path
+
+    from fest.teaching.figures import VERDICT_COLOURS, draw_claims
+    claims = pd.read_csv(Path(__file__).parents[1] / "data/results/full/claims.csv",
+                         keep_default_na=False)
+    fig = draw_claims(claims, "working")
+    report = check_legibility(fig, dpi=100)
+    assert report.ok, report
+    ax = fig.axes[0]
+    texts = [t.get_text() for t in ax.texts]
+    # one name-and-verdict per claim, the measured numbers in the domain's cell
+    assert "steps-taxi-room\nholds" in texts
+    assert "Q - EST = 331 [328, 333]\nQ - F-EST = 331 [328, 333]" in texts  # room's cell
+    assert "Q - HEXQ = 71.4 [66.5, 76.2]" in texts  # taxi-loc's, from its figure 4.21
+    fills = {matplotlib.colors.to_hex(p.get_facecolor()) for p in ax.patches}
+    assert {VERDICT_COLOURS[v] for v in ("holds", "partly", "does not hold")} <= fills
+    with pytest.raises(InvalidSettingsError, match="no claims under reading 'literal'"):
+        draw_claims(claims, "literal")

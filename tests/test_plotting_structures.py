@@ -77,8 +77,8 @@ def test_est_shows_continuations_and_psi():
     # by hand: east from (0,1) with R = 0 + 0.5 * 4; north from (1,1) (first a child of east,
     # then a root child of its own) with R = 4
     assert sorted(texts) == sorted(["root", "<0, 1> R=2 ξ=0.99", "<1, 1> R=4 ξ=0.99",
-                                    "<1, 1> R=4 ξ=0.99", "east\nψ=0.95", "north\nψ=0.95",
-                                    "north\nψ=0.95"])
+                                    "<1, 1> R=4 ξ=0.99", "east ψ=0.95", "north ψ=0.95",
+                                    "north ψ=0.95"])
 
 
 def test_factored_est_shows_trees_graphs_and_action_names():
@@ -88,7 +88,7 @@ def test_factored_est_shows_trees_graphs_and_action_names():
     texts = _texts(plotting.draw_est(f, actions=fest.make("taxi").actions))
     assert sorted(texts) == sorted([
         "root", "decision tree\nnode1 <B, B, 3, 3> R=4 ξ=1", "x:4 (node1) R=8 ξ=1",
-        "east\nψ=1", "pickup\nψ=1"])
+        "east ψ=1", "pickup ψ=1"])
 
 
 def test_factored_est_graph_lists_links_and_clips_long_contents():
@@ -107,5 +107,5 @@ def test_factored_est_graph_lists_links_and_clips_long_contents():
     # reached by a_3 = north holds diff(3) = {Dest:G, Pass:T}, the change pickup made
     assert "∅ (node1) R=1 ξ=1" in texts
     assert "Dest:G → Pass:T\nPass:T (node1) R=0 ξ=1" in texts
-    assert sorted(t for t in texts if "ψ" in t) == ["a0\nψ=1", "a0\nψ=1", "a4\nψ=1",
-                                                    "a4\nψ=5"]
+    assert sorted(t for t in texts if "ψ" in t) == ["a0 ψ=1", "a0 ψ=1", "a4 ψ=1",
+                                                    "a4 ψ=5"]

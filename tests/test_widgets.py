@@ -45,10 +45,10 @@ def test_draw_insertions_draws_what_was_inserted():
     first = _texts(draw_insertions(HISTORIES, 1, variables=TAXI.variables,
                                    actions=TAXI.actions))
     assert sorted(first) == sorted(["root", "decision tree\nnode1 <B, B, 3, 3> R=-1 ξ=1",
-                                    "east\nψ=1"])
+                                    "east ψ=1"])
     fig = draw_insertions(HISTORIES, 3, variables=TAXI.variables, actions=TAXI.actions)
     texts = _texts(fig)
-    assert "pickup\nψ=1" in texts and "east\nψ=2" in texts and "south\nψ=1" in texts
+    assert "pickup ψ=1" in texts and "east ψ=2" in texts and "south ψ=1" in texts
     assert any("<R, R, 4, 4>" in t for t in texts)
     assert "x:4 (node2) R=-1 ξ=1" in texts  # diff(2) of node2 = <B, B, 3, 5>, under south
     assert fig.axes[0].get_title() == ("after 3 of 3 insertions (mode thesis, size 38): "

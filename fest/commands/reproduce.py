@@ -12,6 +12,7 @@ count of claims per verdict and where the table was written.
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 from collections.abc import Sequence
@@ -48,7 +49,7 @@ from fest.experiments.reproduction import (
 )
 from fest.models.dp import solve_domain
 from fest.settings import READINGS
-from fest.teaching.figures import write_figures
+from fest.teaching.figures import write_claims_picture, write_figures
 from fest.teaching.summary import write_summary
 
 __all__ = ["THETA", "VERDICT_MEANINGS", "add_arguments", "main", "reproduce"]
@@ -146,8 +147,12 @@ def reproduce(plan: Plan, domains: Sequence[str] = CHAPTER4_DOMAINS,
     claims = evaluate_claims(results)
     names = list(dict.fromkeys(claims["reading"]))
     paths["claims"].parent.mkdir(parents=True, exist_ok=True)
-    paths["claims"].write_text(claims_markdown(claims, claims_header(plan, size, names)),
-                               encoding="utf-8")
+    pictures = [write_claims_picture(claims, reading, figures_dir) for reading in names]
+    header = "\n\n".join([claims_header(plan, size, names), *(
+        f"![the claims by domain, {reading} reading]"
+        f"({Path(os.path.relpath(p, paths['claims'].parent)).as_posix()})"
+        for reading, p in zip(names, pictures, strict=True))])
+    paths["claims"].write_text(claims_markdown(claims, header), encoding="utf-8")
     claims.to_csv(results_dir / "claims.csv", index=False)
     print(f"wrote {paths['claims']}")
     return claims

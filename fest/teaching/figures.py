@@ -22,26 +22,46 @@ from
 
 from __future__ import annotations
 
+import re
+import textwrap
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.patches import Rectangle
+from matplotlib.ticker import FuncFormatter, MaxNLocator, NullFormatter
 
 from fest.errors import InvalidSettingsError, UnknownNameError
 from fest.experiments.stats import bootstrap_band, episode_matrix, moving_average
 from fest.learning.agents import METHOD_LABELS
 
-__all__ = ["BAND_LABEL", "FIGURES", "FigureSpec", "draw_figure",
-           "figures_with_results", "write_figures"]
+__all__ = [
+    "BAND_LABEL",
+    "FIGURES",
+    "FIGURE_DPI",
+    "STYLES",
+    "VERDICT_COLOURS",
+    "FigureSpec",
+    "draw_claims",
+    "draw_figure",
+    "figures_with_results",
+    "write_claims_picture",
+    "write_figures",
+]
 
 #: How the band is described on every figure.
 BAND_LABEL = "95% percentile bootstrap CI of the mean"
-#: Colours of the methods.
-_COLOURS = {"q": "tab:blue", "est": "tab:orange", "fest": "tab:green",
-            "fest-exact": "tab:olive", "hexq": "tab:purple"}
+#: Colour, line style and marker of each method: Okabe-Ito colours (colour-blind safe), and
+#: a style and marker of its own, so EST and factored-EST stay apart where they overlap.
+STYLES = {"q": ("#0072B2", "-", "o"), "est": ("#E69F00", "-", "s"),
+          "fest": ("#009E73", "--", "^"), "fest-exact": ("#CC79A7", ":", "v"),
+          "hexq": ("#D55E00", "-.", "D")}
+#: Resolution of the PNG files :func:`write_figures` writes.
+FIGURE_DPI = 110
 #: Columns that identify one curve of the results table.
 KEYS = ("reading", "domain", "method")
 
@@ -96,7 +116,7 @@ _GROUPS = (
      "structure size (units)", 1.0, False),
     (9, "update_seconds", _TREES,
      "Comparison of factored-EST and EST structure update CPU times in {} domain",
-     "tree update time per episode (ms, wall clock)", 1000.0, False),
+     "tree update time per episode (ms)", 1000.0, False),
     (12, "reward_per_step", _ALL, "Comparison of average reward gained per step in {} domain",
      "reward per step", 1.0, False),
     (15, "active_steps", _TREES,
@@ -104,7 +124,7 @@ _GROUPS = (
      "active steps per episode", 1.0, False),
     (18, "active_seconds", _TREES,
      "Comparison of average active milliseconds of factored-EST and EST in {} domain",
-     "active time per episode (ms, wall clock)", 1000.0, False),
+     "active time per episode (ms)", 1000.0, False),
 )
 #: The figures of Chapter 4 by number; each triple is ordered coffee, taxi, room as in the thesis.
 FIGURES: dict[str, FigureSpec] = {
@@ -171,12 +191,25 @@ def draw_figure(results: pd.DataFrame, number: str, *, readings: Sequence[str] |
         raise UnknownNameError(f"unknown figure {number!r}; expected one of {list(FIGURES)}")
     spec = FIGURES[number]
     names = sorted(results["reading"].unique()) if readings is None else list(readings)
-    fig = Figure(figsize=(5.2 * max(len(names), 1), 4.6), layout="constrained")
+    mine = results["reading"].isin(names) & (results["domain"] == spec.domain) \
+        & results["method"].isin(spec.methods)
+    if not mine.any():
+        raise InvalidSettingsError(
+            f"no results for figure {number} ({spec.domain}: {', '.join(spec.methods)}) "
+            f"in readings {names}")
+    width = max(5.2 * len(names), 7.5)  # one panel: room for the caption and the legend
+    fig = Figure(figsize=(width, 5.2), layout="constrained")
     axes = fig.subplots(1, max(len(names), 1), squeeze=False)[0]
-    drawn = 0
     for ax, reading in zip(axes, names, strict=False):
         rows = results[(results["reading"] == reading) & (results["domain"] == spec.domain)
                        & results["method"].isin(spec.methods)]
+        ax.set_title(f"{reading} reading\n{_panel_note(rows, 0, smooth)}", fontsize=8)
+        if "truncated" in rows.columns and len(rows) and rows["truncated"].astype(bool).all():
+            runs = rows["run"].nunique() if "run" in rows.columns else 0
+            ax.set_title(f"{reading} reading\n{_panel_note(rows, runs, smooth)}", fontsize=8)
+            _empty(ax, "every episode truncated at max_steps:\nno history was added, "
+                       "nothing to compare")
+            continue
         n_runs = 0
         for k, method in enumerate(spec.methods):
             values = episode_matrix(results, reading, spec.domain, method, spec.metric)
@@ -189,29 +222,51 @@ def draw_figure(results: pd.DataFrame, number: str, *, readings: Sequence[str] |
                 values = moving_average(values, smooth)
             rng = np.random.default_rng([seed, int(spec.number.replace(".", "")), k])
             mean, low, high = bootstrap_band(values * spec.scale, rng, n_boot=n_boot)
-            colour = _COLOURS.get(method)
-            ax.plot(episodes, mean, color=colour, label=METHOD_LABELS.get(method, method))
-            ax.fill_between(episodes, low, high, color=colour, alpha=0.25, linewidth=0)
+            colour, style, marker = STYLES.get(method, ("0.3", "-", "x"))
+            every = max(1, len(episodes) // 10)  # markers of the methods at different episodes
+            ax.plot(episodes, mean, color=colour, ls=style, marker=marker, ms=5, lw=1.6,
+                    markevery=(k * every // len(spec.methods), every),
+                    label=METHOD_LABELS.get(method, method))
+            ax.fill_between(episodes, low, high, color=colour, alpha=0.2, linewidth=0)
             n_runs = max(n_runs, values.shape[0])
-            drawn += 1
+        if not n_runs:
+            _empty(ax, f"no {spec.metric} results of {spec.domain}\nin the {reading} reading")
+            continue
+        ax.set_title(f"{reading} reading\n{_panel_note(rows, n_runs, smooth)}", fontsize=8)
         if not omit_first:
-            ax.axvspan(0.5, 1.5, color="0.85", zorder=0,
+            ax.axvspan(0.5, 1.5, color="0.88", zorder=0,
                        label="episode 1: run with an empty tree (omitted in the thesis)")
-        if "truncated" in rows.columns and len(rows) and rows["truncated"].astype(bool).all():
-            ax.text(0.5, 0.5, "every episode truncated at max_steps:\nno history was added",
-                    transform=ax.transAxes, ha="center", va="center", color="tab:red")
         if spec.log:
             ax.set_yscale("log")
+            ax.yaxis.set_major_formatter(_PLAIN)
+            ax.yaxis.set_minor_formatter(NullFormatter())
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_xlabel("episode")
         ax.set_ylabel(spec.ylabel)
-        ax.set_title(f"{reading} reading\n{_panel_note(rows, n_runs, smooth)}", fontsize=8)
-        ax.legend(fontsize=8)
-    if not drawn:
-        raise InvalidSettingsError(
-            f"no results for figure {number} ({spec.domain}: {', '.join(spec.methods)}) "
-            f"in readings {names}")
-    fig.suptitle(f"Fig. {spec.number}: {spec.caption}", fontsize=10)
+    handles: dict[str, object] = {}
+    for ax in axes:
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label, handle)
+    # one legend for the figure, below the panels: it never covers a curve
+    fig.legend(handles.values(), handles.keys(), loc="outside lower center",
+               ncols=min(len(handles), 3 if len(names) > 1 else 2), fontsize=8, frameon=False)
+    timing = spec.metric.endswith("_seconds")
+    caption = textwrap.wrap(f"Fig. {spec.number}: {spec.caption}", int(width * 12))
+    fig.suptitle("\n".join(caption + (["(measured here as wall-clock time per episode)"]
+                                       if timing else [])), fontsize=10)
     return fig
+
+
+#: Log-axis ticks as plain numbers (10, 100, 1000 rather than powers of ten).
+_PLAIN = FuncFormatter(lambda value, _: f"{value:g}")
+
+
+def _empty(ax: Axes, why: str) -> None:
+    """A panel without data: its axes empty, the reason in the middle."""
+    ax.set_xticks([])
+    ax.set_yticks([])
+    ax.text(0.5, 0.5, why, transform=ax.transAxes, ha="center", va="center", fontsize=9,
+            color="#A00000")
 
 
 def figures_with_results(results: pd.DataFrame) -> list[str]:
@@ -249,6 +304,116 @@ def write_figures(results: pd.DataFrame, out: Path, numbers: Iterable[str] | Non
         spec = FIGURES[number]
         fig = draw_figure(results, number, **options)  # type: ignore[arg-type]
         path = out / spec.filename
-        fig.savefig(path, dpi=110, metadata={"Software": None})
+        fig.savefig(path, dpi=FIGURE_DPI, metadata={"Software": None})
         written.append(path)
     return written
+
+
+#: Fill of each verdict in :func:`draw_claims` (light Okabe-Ito tones, with the word written).
+VERDICT_COLOURS = {"holds": "#9fdcc6", "partly": "#f7ef9c", "does not hold": "#f4b183",
+                   "not measured": "#d9d9d9"}
+_SHORT = (("factored-EST", "F-EST"), ("Q-learning", "Q"), ("shortest path", "shortest"),
+          ("first near-optimal episode", "near-optimal at ep."))
+
+
+def _claim_domains(figures: str) -> list[str]:
+    """The domains of the figures a claim cites ("4.9-4.11", "4.3-4.5, Sec. 4.3")."""
+    numbers: list[int] = []
+    for first, last in re.findall(r"4\.(\d+)(?:-4\.(\d+))?", figures):
+        numbers += range(int(first), int(last or first) + 1)
+    found = [FIGURES[f"4.{n}"].domain for n in numbers if f"4.{n}" in FIGURES]
+    return list(dict.fromkeys(found))
+
+
+def _claim_cells(row: pd.Series, domains: Sequence[str]) -> dict[str, list[str]]:
+    """The measured text of one claim split by domain (a part names its domain, or the
+    claim's figures do)."""
+    cells: dict[str, list[str]] = {}
+    default = _claim_domains(row["figures"])
+    for part in str(row["measured"]).split("; "):
+        match = re.match(r"(coffee|taxi-loc|taxi|room)[: ]\s*", part)
+        where = [match.group(1)] if match else default
+        text = part[match.end():] if match else part
+        for old, new in _SHORT:
+            text = text.replace(old, new)
+        for domain in where:
+            if domain in domains:
+                cells.setdefault(domain, []).append(text)
+    return cells
+
+
+def draw_claims(claims: pd.DataFrame, reading: str) -> Figure:
+    """The claims of Chapter 4 as a coloured grid: one row per claim, one column per domain.
+
+    A cell is coloured by the claim's verdict under ``reading`` and holds what was measured
+    for that domain (the ``measured`` column of :func:`fest.experiments.claims.evaluate_claims`,
+    split by the domain each part names, else by the domains of the claim's figures); an
+    empty cell is a domain the claim does not speak of.
+
+    Parameters
+    ----------
+    claims : pandas.DataFrame
+        The claims table (``claim``, ``figures``, ``reading``, ``measured``, ``verdict``).
+    reading : str
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Raises
+    ------
+    InvalidSettingsError
+        If the table has no claim under ``reading``.
+    """
+    rows = claims[claims["reading"] == reading]
+    if not len(rows):
+        raise InvalidSettingsError(f"no claims under reading {reading!r}; readings: "
+                                   f"{sorted(claims['reading'].unique())}")
+    domains = ("coffee", "taxi", "room", "taxi-loc")
+    name_w, cell_w, wrap = 1.9, 2.4, 33  # inches, inches, characters at 8 pt
+    cells = [_claim_cells(row, domains) for _, row in rows.iterrows()]
+    texts = [{d: "\n".join(line for part in c[d] for line in textwrap.wrap(part, wrap))
+              for d in c} for c in cells]
+    lines = [max([2, *(t.count("\n") + 1 for t in row.values())]) for row in texts]
+    heights = [0.16 * n + 0.12 for n in lines]
+    width = name_w + cell_w * len(domains)
+    fig = Figure(figsize=(width + 0.2, sum(heights) + 1.5))
+    ax = fig.add_axes((0.1 / (width + 0.2), 0.9 / (sum(heights) + 1.5),
+                       width / (width + 0.2), sum(heights) / (sum(heights) + 1.5)))
+    ax.set_xlim(0, width)
+    ax.set_ylim(sum(heights), 0)
+    ax.set_axis_off()
+    top = 0.0
+    for (_, row), text, height in zip(rows.iterrows(), texts, heights, strict=True):
+        ax.text(0.05, top + height / 2, f"{row['claim']}\n{row['verdict']}", va="center",
+                fontsize=8)
+        for k, domain in enumerate(domains):
+            x = name_w + k * cell_w
+            filled = domain in text
+            ax.add_patch(Rectangle((x, top), cell_w, height, lw=0.6, ec="white",
+                                   fc=VERDICT_COLOURS.get(row["verdict"], "white")
+                                   if filled else "#f7f7f7"))
+            if filled:
+                ax.text(x + 0.06, top + height / 2, text[domain], va="center", fontsize=8)
+        top += height
+    for k, domain in enumerate(domains):
+        ax.text(name_w + (k + 0.5) * cell_w, -0.08, domain, ha="center", va="bottom",
+                fontsize=10, weight="bold")
+    ax.text(0.05, -0.08, "claim, verdict", va="bottom", fontsize=10, weight="bold")
+    fig.legend([Rectangle((0, 0), 1, 1, fc=c) for c in VERDICT_COLOURS.values()],
+               list(VERDICT_COLOURS), loc="lower left", ncols=len(VERDICT_COLOURS),
+               fontsize=9, frameon=False, bbox_to_anchor=(0.0, 0.0),
+               title=f"verdicts, {reading} reading; F-EST: factored-EST, Q: Q-learning, "
+                     "[a, b]: 95% bootstrap CI", title_fontsize=9)
+    fig.suptitle(f"Claims of Chapter 4 by domain: the {reading} reading", fontsize=11,
+                 y=1 - 0.15 / (sum(heights) + 1.5), va="top")
+    return fig
+
+
+def write_claims_picture(claims: pd.DataFrame, reading: str, out: Path) -> Path:
+    """Write :func:`draw_claims` of ``reading`` as ``out/claims_<reading>.png``; the path."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = out / f"claims_{reading}.png"
+    draw_claims(claims, reading).savefig(path, dpi=FIGURE_DPI, metadata={"Software": None})
+    return path

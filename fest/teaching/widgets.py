@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import ipywidgets
+import matplotlib.pyplot as plt
 from IPython import get_ipython
 from IPython.display import display
 from matplotlib.figure import Figure
@@ -75,7 +76,7 @@ def build_insertions(histories: Sequence[History], step: int, mode: str = "thesi
 def draw_insertions(histories: Sequence[History], step: int, mode: str = "thesis",
                     variables: Sequence[Any] | None = None,
                     actions: Sequence[str] | None = None, settings: Settings | None = None,
-                    figsize: tuple[float, float] = (14.0, 6.0)) -> Figure:
+                    figsize: tuple[float, float] | None = None) -> Figure:
     """The Factored-EST after the first ``step`` insertions, drawn (a pure function).
 
     The decision trees of the root's children and the difference graphs below them are
@@ -88,8 +89,9 @@ def draw_insertions(histories: Sequence[History], step: int, mode: str = "thesis
         As in :func:`build_insertions`.
     actions : sequence of str, optional
         Action names for the edges (e.g. ``env.actions``).
-    figsize : (float, float)
-        Inches.
+    figsize : (float, float), optional
+        Inches; by default the figure is sized to the drawing (its text then meets
+        :func:`fest.teaching.legibility.check_legibility`).
 
     Returns
     -------
@@ -107,16 +109,19 @@ def draw_insertions(histories: Sequence[History], step: int, mode: str = "thesis
     'after 2 of 2 insertions (mode thesis, size 13): last added <0, 1> a0'
     """
     structure = build_insertions(histories, step, mode, variables, settings)
-    fig = Figure(figsize=figsize)
-    ax = fig.add_subplot()
-    draw_est(structure, ax=ax, variables=variables, actions=actions)
     title = f"after {step} of {len(histories)} insertions (mode {mode}, size {structure.size()})"
     if step:
         last = histories[step - 1]
         names = [actions[a] if actions is not None else f"a{a}" for a in last.actions]
         start = state_text(last.states[0], variables)
         title += f": last added {start} {' '.join(names)}"
-    ax.set_title(title)
+    if figsize is None:
+        ax = draw_est(structure, variables=variables, actions=actions, title=title)
+        plt.close(ax.figure)  # made by pyplot to its size: shown only where it is displayed
+        return ax.figure
+    fig = Figure(figsize=figsize)
+    draw_est(structure, ax=fig.add_subplot(), variables=variables, actions=actions,
+             title=title)
     return fig
 
 

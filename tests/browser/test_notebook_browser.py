@@ -5,8 +5,12 @@ playwright). The test starts its own JupyterLab on a free port of 127.0.0.1 with
 a private HOME and a temporary root folder holding a copy of the notebook (so autosave can never
 touch the committed file), opens the notebook, runs all cells, steps the first slider labelled
 :data:`SLIDER_LABEL` by one with an arrow key, and checks that the ``<img>`` of the figure in
-that cell's widget output gets a new ``src``. It always stops the server it started (SIGTERM,
-then kill).
+that cell's widget output gets a new ``src``. Then it checks that the structure drawing is
+displayed at a width where its labels meet the legibility rule: the same figure, made in this
+process from the notebook's own cells (:func:`_explorer_figure`), has its smallest text scaled
+by the displayed width of the ``<img>`` over its natural width, and that must be at least
+:data:`fest.teaching.legibility.MIN_TEXT_PX`. It always stops the server it started
+(SIGTERM, then kill).
 
 ``FEST_BROWSER_NOTEBOOK`` names another notebook to drive (development); the default is
 :data:`NOTEBOOK`, in which that slider must redraw a matplotlib figure shown in a widget
@@ -30,8 +34,11 @@ from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
+import matplotlib
 import pytest
 from playwright.sync_api import Page, expect, sync_playwright
+
+from fest.teaching.legibility import MIN_TEXT_PX, check_legibility
 
 ROOT = Path(__file__).resolve().parents[2]
 NOTEBOOK = ROOT / "notebooks" / "06_decision_trees_and_difference_graphs.ipynb"
@@ -114,6 +121,22 @@ def server(tmp_path: Path) -> Iterator[Server]:
             proc.wait()
 
 
+def _explorer_figure(notebook: Path, value: int) -> object:
+    """The figure the notebook's explorer shows at slider ``value``, made in this process:
+    the code cells before the explorer's are run, then its expression (without ``.widget``)."""
+    matplotlib.use("Agg")
+    cells = [c for c in json.loads(notebook.read_text())["cells"] if c["cell_type"] == "code"]
+    namespace: dict = {"display": lambda *args, **kwargs: None}
+    for cell in cells:
+        code = "".join(line for line in cell["source"] if not line.lstrip().startswith("%"))
+        if "Explorer(" in code:
+            explorer = eval(code.strip().removesuffix(".widget"), namespace)
+            explorer.slider.value = value
+            return explorer.figure
+        exec(compile(code, "cell", "exec"), namespace)
+    pytest.fail(f"{notebook} has no explorer cell")
+
+
 def _run_all_cells(page: Page) -> None:
     page.locator(".lm-MenuBar-itemLabel", has_text=re.compile(r"^Run$")).click()
     page.locator(".lm-Menu-itemLabel", has_text=re.compile(r"^Run All Cells$")).click()
@@ -149,5 +172,16 @@ def test_slider_redraws_the_figure(server: Server) -> None:
             expect(readout).not_to_have_text(before_value or "")
             expect(image).to_have_attribute("src", re.compile(r"^data:image/png;base64,"))
             expect(image).not_to_have_attribute("src", before_src or "")
+
+            # the drawing is shown at a width where its labels meet the legibility rule
+            natural, shown = image.evaluate(
+                "img => [img.naturalWidth, img.getBoundingClientRect().width]")
+            report = check_legibility(_explorer_figure(_notebook(), int(readout.text_content())),
+                                      dpi=100, cell_width_px=float("inf"))
+            assert natural > 0 and shown > 0
+            displayed = report.min_text_px * min(1.0, shown / natural)
+            assert displayed >= MIN_TEXT_PX, (
+                f"labels {displayed:.1f} px high: the {natural} px wide drawing is shown "
+                f"{shown:.0f} px wide ({report})")
         finally:
             browser.close()
