@@ -3,7 +3,7 @@
 A small library that implements the algorithms of the thesis "Factored
 Reinforcement Learning Using Extended Sequence Trees": MDPs and factored MDPs,
 dynamic programming, Q-learning, Extended Sequence Trees (EST), Factored-EST,
-HEXQ and the thesis domains.
+HEXQ, the structure learners SPITI and TeXDYNA, and the thesis domains.
 
 The package has one folder per layer of the thesis, each importing only the
 layers below it: ``models`` <- ``domains`` <- ``structures`` <- ``learning`` <-
@@ -34,6 +34,8 @@ _LAZY = {
     "ExtendedSequenceTree": "fest.structures.est",
     "FactoredEST": "fest.structures.factored_est",
     "HEXQ": "fest.learning.hexq",
+    "SPITI": "fest.learning.spiti",
+    "TeXDYNA": "fest.learning.texdyna",
     "METHODS": "fest.learning.agents",
     "run": "fest.experiments.runs",
     "sweep": "fest.experiments.runs",

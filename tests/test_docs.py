@@ -118,16 +118,17 @@ def test_thesis_map_covers_every_numbered_item():
     assert [item for item in rows if item not in EXPECTED_ITEMS] == []
 
 
-def test_thesis_map_texdyna_is_out_of_scope():
+def test_thesis_map_texdyna_is_implemented():
     row = map_rows()["Alg. 7"]
-    assert dotted_names(row["fest"]) == [] and "out of scope" in row["notes"]
+    assert "fest.learning.texdyna.TeXDYNA" in dotted_names(row["fest"])
+    assert "out of scope" not in row["notes"]
 
 
 def test_thesis_map_names_resolve_to_public_objects():
     problems = []
     for item, row in map_rows().items():
         names = dotted_names(row["fest"])
-        if item != "Alg. 7" and not names:
+        if not names:
             problems.append(f"{item}: no fest name")
         for name in names:
             try:
@@ -144,7 +145,7 @@ def test_thesis_map_notebook_sections_exist():
     problems, cache = [], {}
     for item, row in map_rows().items():
         refs = notebook_refs(row["notebook"])
-        if item != "Alg. 7" and not refs:
+        if not refs:
             problems.append(f"{item}: no notebook")
         for name, heading in refs:
             path = NOTEBOOKS / name

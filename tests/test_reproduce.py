@@ -244,7 +244,8 @@ def test_plans_and_jobs() -> None:
     jobs = P.plan_jobs(quick, ["coffee", "taxi-loc"], ["literal"])
     assert [(j.domain, j.method, j.settings.max_steps) for j in jobs] == [
         ("coffee", m, 300) for m in ("q", "est", "fest")] + [
-        ("taxi-loc", m, 300) for m in ("q", "est", "fest", "hexq")]
+        ("taxi-loc", m, 300) for m in ("q", "est", "fest", "hexq")] + [
+        (d, m, 300) for d in ("coffee", "taxi-loc") for m in ("spiti", "texdyna")]
     with pytest.raises(InvalidSettingsError, match="runs"):
         P.Plan(runs=0, episodes=5)
     with pytest.raises(InvalidSettingsError, match="reading"):

@@ -30,6 +30,8 @@ from fest.experiments.claims import (
     claims_header,
     claims_markdown,
     evaluate_claims,
+    measured_markdown,
+    measured_table,
 )
 from fest.experiments.reproduction import (
     BASE_METHODS,
@@ -38,6 +40,7 @@ from fest.experiments.reproduction import (
     PLANS,
     REPRODUCE_DOMAINS,
     RESULTS_FILE,
+    STRUCTURE_DOMAINS,
     Plan,
     check_separate,
     export_notebook_results,
@@ -50,6 +53,7 @@ from fest.experiments.reproduction import (
 from fest.models.dp import solve_domain
 from fest.settings import READINGS
 from fest.teaching.figures import write_claims_picture, write_figures
+from fest.teaching.structure_figures import COMPARISON_METHODS, write_structure_figures
 from fest.teaching.summary import write_summary
 
 __all__ = ["THETA", "VERDICT_MEANINGS", "add_arguments", "main", "reproduce"]
@@ -143,16 +147,19 @@ def reproduce(plan: Plan, domains: Sequence[str] = CHAPTER4_DOMAINS,
               f"experiments wall time {seconds:.1f} s)")
     figures = write_figures(results, figures_dir, smooth=smooth, omit_first=omit_first,
                             seed=plan.seed)
+    figures += write_structure_figures(results, figures_dir, seed=plan.seed)
     print(f"wrote {len(figures)} figures into {figures_dir}")
     claims = evaluate_claims(results)
     names = list(dict.fromkeys(claims["reading"]))
+    measured = measured_table(results, COMPARISON_METHODS, domains=STRUCTURE_DOMAINS)
     paths["claims"].parent.mkdir(parents=True, exist_ok=True)
     pictures = [write_claims_picture(claims, reading, figures_dir) for reading in names]
     header = "\n\n".join([claims_header(plan, size, names), *(
         f"![the claims by domain, {reading} reading]"
         f"({Path(os.path.relpath(p, paths['claims'].parent)).as_posix()})"
         for reading, p in zip(names, pictures, strict=True))])
-    paths["claims"].write_text(claims_markdown(claims, header), encoding="utf-8")
+    paths["claims"].write_text(claims_markdown(claims, header) + measured_markdown(measured),
+                               encoding="utf-8")
     claims.to_csv(results_dir / "claims.csv", index=False)
     print(f"wrote {paths['claims']}")
     return claims
@@ -236,6 +243,9 @@ def _announce(plan: Plan, args: argparse.Namespace, results_dir: Path, figures_d
     elif learned:
         methods = ", ".join(BASE_METHODS) + (" (and hexq on taxi-loc)" if "taxi-loc" in learned
                                              else "")
+        structure = [d for d in learned if d in STRUCTURE_DOMAINS]
+        if structure:
+            methods += f"; spiti, texdyna on {', '.join(structure)}"
         print(f"  then learning on {', '.join(learned)} with {methods}; "
               f"readings {', '.join(args.readings)}; {plan.runs} runs x {plan.episodes} "
               f"episodes, seed {plan.seed}, {args.workers} worker(s)")

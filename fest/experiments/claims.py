@@ -45,6 +45,9 @@ __all__ = [
     "claims_header",
     "claims_markdown",
     "evaluate_claims",
+    "first_near_optimal",
+    "measured_markdown",
+    "measured_table",
     "shortest_steps",
 ]
 
@@ -565,6 +568,91 @@ def claims_markdown(table: pd.DataFrame, header: str) -> str:
             cells += ([row.iloc[0]["measured"], f"**{row.iloc[0]['verdict']}**"]
                       if len(row) else ["", "not measured"])
         lines.append("| " + " | ".join(_cell(c) for c in cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def first_near_optimal(steps: np.ndarray, best: float) -> np.ndarray:
+    """Per run, the first episode whose steps are at most :data:`NEAR_OPTIMAL` x ``best``.
+
+    Parameters
+    ----------
+    steps : ndarray, shape (runs, episodes)
+    best : float
+        The shortest path (:func:`shortest_steps`).
+
+    Returns
+    -------
+    ndarray, shape (runs,)
+        Episode numbers (1-based), NaN for a run that never gets there.
+
+    Examples
+    --------
+    >>> first_near_optimal(np.array([[40, 18, 15], [50, 30, 25]]), 15).tolist()
+    [2.0, nan]
+    """
+    near = np.asarray(steps, dtype=float) <= NEAR_OPTIMAL * best
+    return np.where(near.any(axis=1), near.argmax(axis=1) + 1.0, np.nan)
+
+
+def measured_table(results: pd.DataFrame, methods: Sequence[str], last: int = 10,
+                   domains: Sequence[str] | None = None) -> pd.DataFrame:
+    """What is measured where the thesis states no claim (SPITI and TeXDYNA next to the rest).
+
+    Per (reading, domain, method): the runs, the first episode within :data:`NEAR_OPTIMAL` x
+    the shortest path per run as median [IQR] over the runs that reach it (and how many
+    never do), and the mean steps of the last ``last`` episodes with their 95% bootstrap CI
+    over runs (seeded from :data:`CLAIM_SEED`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns ``reading, domain, method, runs, first_near_optimal, never, last_steps,
+        last_ci``.
+    """
+    rows = []
+    names = sorted(results["reading"].unique()) if len(results) else []
+    domains = sorted(results["domain"].unique()) if domains is None else list(domains)
+    for reading in names:
+        for domain in domains:
+            for method in methods:
+                values = episode_matrix(results, reading, domain, method, "steps")
+                if values is None:
+                    continue
+                first = first_near_optimal(values, shortest_steps(domain))
+                hit = first[~np.isnan(first)]
+                quartiles = np.percentile(hit, [25, 50, 75]) if len(hit) else None
+                tail = values[:, -last:].mean(axis=1)
+                rng = np.random.default_rng([CLAIM_SEED, zlib.crc32(domain.encode()),
+                                             zlib.crc32(method.encode())])
+                ci = mean_ci(tail, rng)
+                rows.append({
+                    "reading": reading, "domain": domain, "method": method,
+                    "runs": values.shape[0],
+                    "first_near_optimal": "never" if quartiles is None else
+                    f"{quartiles[1]:g} [{quartiles[0]:g}, {quartiles[2]:g}]",
+                    "never": int(np.isnan(first).sum()),
+                    "last_steps": float(tail.mean()),
+                    "last_ci": f"[{ci.low:.1f}, {ci.high:.1f}]"})
+    return pd.DataFrame(rows, columns=["reading", "domain", "method", "runs",
+                                       "first_near_optimal", "never", "last_steps", "last_ci"])
+
+
+def measured_markdown(table: pd.DataFrame, last: int = 10) -> str:
+    """:func:`measured_table` as a markdown section ("" when it is empty)."""
+    if not len(table):
+        return ""
+    lines = ["", "## Measured: no claim in the thesis", "",
+             "SPITI and TeXDYNA (Sec. 2.4.2, 2.4.2.2, Alg. 7) are background in the thesis; no "
+             "claim of Chapter 4 is about them. Per run, the first episode with steps at most "
+             f"{NEAR_OPTIMAL} x the shortest path, median [IQR] over the runs that reach it; "
+             f"mean steps of the last {last} episodes, 95% bootstrap CI over runs.", "",
+             "| reading | domain | method | runs | first near-optimal episode | runs never | "
+             f"mean steps, last {last} | CI |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for row in table.itertuples(index=False):
+        lines.append(f"| {row.reading} | {row.domain} | {_label(row.method)} | {row.runs} | "
+                     f"{row.first_near_optimal} | {row.never} | {row.last_steps:.1f} | "
+                     f"{row.last_ci} |")
     return "\n".join(lines) + "\n"
 
 

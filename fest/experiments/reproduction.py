@@ -37,6 +37,8 @@ __all__ = [
     "PLANS",
     "REPRODUCE_DOMAINS",
     "RESULTS_FILE",
+    "STRUCTURE_DOMAINS",
+    "STRUCTURE_METHODS",
     "Plan",
     "check_separate",
     "export_notebook_results",
@@ -55,6 +57,10 @@ CHAPTER4_DOMAINS = ("coffee", "taxi", "room", "taxi-loc")
 
 #: Methods run on every Chapter 4 domain.
 BASE_METHODS = ("q", "est", "fest")
+#: The structure learners of Sec. 2.4.2 (no claim in the thesis: a "measured" section).
+STRUCTURE_METHODS = ("spiti", "texdyna")
+#: Where they run: the domains of Fig. 4.21's comparison and two of Chapter 4.
+STRUCTURE_DOMAINS = ("coffee", "taxi", "taxi-loc")
 
 
 #: Where the notebook's committed quick-size results live.
@@ -126,7 +132,8 @@ def plan_jobs(plan: Plan, domains: Iterable[str] = CHAPTER4_DOMAINS,
     """The sweep jobs of a reproduction: (reading, domain, method) in that nesting order.
 
     coffee, taxi and room get Q, EST and factored-EST; taxi-loc (Fig. 4.21) gets them and
-    HEXQ. Other domains are ignored.
+    HEXQ. After the Chapter 4 jobs of a reading come SPITI and TeXDYNA
+    (:data:`STRUCTURE_METHODS`) on coffee, taxi and taxi-loc. Other domains are ignored.
 
     Returns
     -------
@@ -135,16 +142,19 @@ def plan_jobs(plan: Plan, domains: Iterable[str] = CHAPTER4_DOMAINS,
     Examples
     --------
     >>> jobs = plan_jobs(Plan(runs=2, episodes=3), ["taxi", "example"], ["working"])
-    >>> [(j.reading, j.domain, j.method) for j in jobs]
-    [('working', 'taxi', 'q'), ('working', 'taxi', 'est'), ('working', 'taxi', 'fest')]
+    >>> [(j.domain, j.method) for j in jobs]  # doctest: +NORMALIZE_WHITESPACE
+    [('taxi', 'q'), ('taxi', 'est'), ('taxi', 'fest'), ('taxi', 'spiti'),
+     ('taxi', 'texdyna')]
     """
     jobs = []
     for reading in readings:
         settings = plan.settings(reading)
-        for domain in (d for d in CHAPTER4_DOMAINS if d in set(domains)):
-            methods = (*BASE_METHODS, "hexq") if domain == "taxi-loc" else BASE_METHODS
-            jobs += [Job(domain, m, plan.runs, plan.episodes, plan.seed, settings,
-                         reading=reading) for m in methods]
+        chosen = [d for d in CHAPTER4_DOMAINS if d in set(domains)]
+        pairs = [(d, m) for d in chosen
+                 for m in ((*BASE_METHODS, "hexq") if d == "taxi-loc" else BASE_METHODS)]
+        pairs += [(d, m) for d in chosen if d in STRUCTURE_DOMAINS for m in STRUCTURE_METHODS]
+        jobs += [Job(d, m, plan.runs, plan.episodes, plan.seed, settings, reading=reading)
+                 for d, m in pairs]
     return jobs
 
 

@@ -20,6 +20,8 @@ from fest.learning.episode import EpisodeResult
 from fest.learning.hexq import HEXQ
 from fest.learning.policies import factored_epsilon_greedy
 from fest.learning.qlearning import QLearning
+from fest.learning.spiti import SPITI
+from fest.learning.texdyna import TeXDYNA
 from fest.settings import Settings, check_settings
 from fest.structures.est import Cursor, ExtendedSequenceTree, SequenceStructure, update_tree
 from fest.structures.factored_est import FactoredEST
@@ -48,10 +50,15 @@ METHODS = {
     "fest": "Q(lambda) with Factored-EST, mode 'thesis' (Alg. 13)",
     "fest-exact": "Q(lambda) with Factored-EST, mode 'exact'",
     "hexq": "HEXQ (Alg. 6): discovered hierarchy, sub-MDPs solved by SMDP Q-learning",
+    "spiti": "SPITI (SDYNA): ITI-learned model trees, incremental SVI, epsilon-greedy",
+    "texdyna": "TeXDYNA (Alg. 7): SPITI choosing among options discovered from the model",
 }
+#: The model-based learners of their own, by method.
+LEARNERS = {"spiti": SPITI, "texdyna": TeXDYNA}
 #: Names of the methods as the thesis writes them (figures, tables, messages).
 METHOD_LABELS = {"q": "Q-learning", "est": "EST", "fest": "factored-EST",
-                 "fest-exact": "factored-EST (exact)", "hexq": "HEXQ"}
+                 "fest-exact": "factored-EST (exact)", "hexq": "HEXQ", "spiti": "SPITI",
+                 "texdyna": "TeXDYNA"}
 
 
 def check_method(method: object) -> str:
@@ -249,10 +256,12 @@ def make_learner(method: str, env: EnvSpec, settings: Settings,
     >>> make_learner("sarsa", None, Settings(), np.random.default_rng(0))
     Traceback (most recent call last):
     ...
-    fest.errors.UnknownNameError: unknown method 'sarsa'; expected one of ['est', 'fest', 'fest-exact', 'hexq', 'q']
+    fest.errors.UnknownNameError: unknown method 'sarsa'; expected one of ['est', 'fest', 'fest-exact', 'hexq', 'q', 'spiti', 'texdyna']
     """  # noqa: E501
     check_method(method)  # before any env is built
     env = make_env(env)
     if method == "hexq":
         return HEXQ(env, settings, rng)
+    if method in LEARNERS:
+        return LEARNERS[method](env, settings, rng)
     return Learner(env, settings, make_structure(method, settings, env), rng)

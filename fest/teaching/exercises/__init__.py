@@ -8,7 +8,7 @@ say what was expected instead of raising from deep inside.
 
 The checks live in one module per notebook topic (``mdp``: 01-02, ``rl``: 03, ``est``:
 04-05, ``factored_est``: 06-07, ``hexq``: 08, ``experiments``: 09, ``scaling``: 10-11, ``sdp``:
-12) and are all re-exported here, with :class:`Verdict` and :class:`NotYet`.
+12, ``structure``: 13) and are all re-exported here, with :class:`Verdict` and :class:`NotYet`.
 """
 
 from __future__ import annotations
@@ -68,6 +68,7 @@ from fest.teaching.exercises.scaling import (
     check_parents_fn,
 )
 from fest.teaching.exercises.sdp import check_merge_max, check_regress_one
+from fest.teaching.exercises.structure import check_best_split, check_chi_square
 
 __all__ = [
     "NotYet",
@@ -75,8 +76,10 @@ __all__ = [
     "Verdict",
     "check_add_state_diff",
     "check_bellman_backup",
+    "check_best_split",
     "check_boltzmann_probabilities",
     "check_bootstrap_ci",
+    "check_chi_square",
     "check_conflation_share",
     "check_continuation_units",
     "check_continuation_units_fn",

@@ -1,0 +1,212 @@
+"""SPITI: SDYNA with incremental tree induction and structured value iteration (Sec. 2.4.2).
+
+SDYNA (Degris, Sigaud & Wuillemin, "Learning the structure of factored Markov decision
+processes in reinforcement learning problems", ICML 2006) interleaves three phases at every
+step, as the thesis describes them:
+
+- **acting**: epsilon-greedy on the current Q trees (ties uniformly at random);
+- **learning**: the observed ``(s, a, r, s')`` updates the ITI trees of the model
+  (:class:`fest.learning.iti.ModelLearner`, UPDATE-FMDP);
+- **planning**: incremental SVI: every ``plan_every`` observations, at most ``max_sweeps``
+  Bellman backups of the last value tree on the learned model (:func:`bellman_sweeps`: SVI,
+  Regress and Merge of :mod:`fest.models.sdp`; the defaults, 100 and 10, are aGrUM's; the thesis and
+  the paper give none, docs/ambiguities.md#spiti).
+
+SPITI is that instance: epsilon-greedy, ITI, SVI.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from fest.checks import check_int
+from fest.errors import InvalidSettingsError
+from fest.learning.episode import EpisodeResult
+from fest.learning.iti import CHI_SQUARE_ALPHA, MIN_SAMPLES, ModelLearner
+from fest.learning.policies import epsilon_greedy
+from fest.models.factored import FactoredMDP
+from fest.models.sdp import merge, prime, structured_value_iteration
+from fest.models.tree import Tree
+from fest.settings import Settings, check_settings
+
+__all__ = ["MAX_SWEEPS", "PLAN_EVERY", "SPITI", "bellman_sweeps"]
+
+#: Default number of observations between two planning phases.
+PLAN_EVERY = 100
+#: Default largest number of SVI sweeps per planning phase.
+MAX_SWEEPS = 10
+
+Obs = tuple[int, ...]
+
+
+def bellman_sweeps(fmdp: FactoredMDP, value: Tree | None,
+                   sweeps: int) -> tuple[Tree, dict[str, Tree]]:
+    """At most ``sweeps`` Bellman backups of ``value`` on ``fmdp``, on trees; and the Q trees.
+
+    One backup is ``V <- max_a Regress(R_a + gamma * prime(V), a)``, 0 on terminal states
+    (SVI's sweep; Boutilier, Dearden & Goldszmidt 2000). Starting from ``V`` instead of 0 is
+    done by shaping (Ng, Harada & Russell 1999): with the rewards
+    ``R_a(s, s') + gamma V(s') - V(s)`` every backup of ``W`` is the backup of ``W + V``
+    minus ``V``, so :func:`fest.models.sdp.structured_value_iteration` from ``W_0 = 0`` on the
+    shaped model, plus ``V``, gives the backups of ``V`` (it stops early when a sweep changes
+    the value by at most its theta). ``value`` None is the zero tree; it is first set to 0 on
+    the terminal states.
+
+    Returns
+    -------
+    value : Tree
+    q : dict {action name: Tree}
+        ``Q_a = Regress(R_a + gamma * prime(V), a)`` of the last backup, 0 on terminal states.
+
+    Raises
+    ------
+    InvalidModelError
+        If ``fmdp`` has no terminal tree (as SVI).
+
+    Examples
+    --------
+    >>> import fest
+    >>> env = fest.make("example")
+    >>> full = structured_value_iteration(env.fmdp).value
+    >>> V = None
+    >>> for _ in range(30):
+    ...     V, q = bellman_sweeps(env.fmdp, V, 10)
+    >>> [round(V.evaluate((i,), env.variables) - full.evaluate((i,), env.variables), 6)
+    ...  for i in range(4)]
+    [0.0, 0.0, 0.0, 0.0]
+    """
+    gamma, terminal = fmdp.gamma, fmdp.terminal_tree
+    V = Tree.leaf(0.0) if value is None else merge(terminal, value,
+                                                    lambda done, v: 0.0 if done else v)
+    shaped = {name: merge(merge(fmdp.rewards[a], prime(V), lambda r, v: r + gamma * v), V,
+                          "difference")
+              for a, name in enumerate(fmdp.actions)}
+    model = FactoredMDP(fmdp.variables, fmdp.actions, fmdp.dbns, shaped, gamma,
+                        terminal=terminal, initial=lambda: fmdp.initial)
+    solution = structured_value_iteration(model, max_iterations=sweeps)
+    return (merge(solution.value, V, "sum"),
+            {name: merge(q, V, "sum") for name, q in solution.q.items()})
+
+
+class SPITI:
+    """The SPITI learner (Degris et al. 2006; thesis Sec. 2.4.2): act, learn, plan.
+
+    Parameters
+    ----------
+    env : FactoredEnv
+        ``reset``, ``step``, ``is_terminal``, ``variables`` and ``actions``.
+    settings : Settings, optional
+        ``gamma`` (of the planned model), ``epsilon`` and ``max_steps``; ``alpha`` and
+        ``lambda_`` belong to Q-learning and are not used. Default ``Settings()``.
+    rng : numpy.random.Generator or int, optional
+        The only source of randomness (exploration and ties).
+    plan_every : int
+        Observations between two planning phases (>= 1).
+    max_sweeps : int
+        SVI sweeps per planning phase (>= 1).
+    alpha : float
+        Significance level of the ITI chi-square test (not Q-learning's alpha).
+    min_samples : int
+        Samples a leaf holds before it tests a split.
+
+    Attributes
+    ----------
+    model : ModelLearner
+        The learned trees.
+    value : Tree or None
+        The last planning phase's value tree.
+    q : dict {action name: Tree}
+        Its Q trees (empty before the first plan).
+
+    Examples
+    --------
+    >>> import fest
+    >>> agent = SPITI(fest.make("coffee"), rng=0)
+    >>> result = agent.run_episode(seed=0)
+    >>> result.truncated, agent.model.n_samples == result.steps
+    (False, True)
+    """
+
+    def __init__(self, env: Any, settings: Settings | None = None,
+                 rng: np.random.Generator | int | None = None, *,
+                 plan_every: int = PLAN_EVERY, max_sweeps: int = MAX_SWEEPS,
+                 alpha: float = CHI_SQUARE_ALPHA, min_samples: int = MIN_SAMPLES) -> None:
+        self.settings = check_settings(Settings() if settings is None else settings)
+        if rng is not None and not isinstance(rng, np.random.Generator | int | np.integer):
+            raise InvalidSettingsError(f"rng must be a numpy Generator or a seed, got {rng!r}")
+        self.rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+        self.plan_every = check_int("plan_every", plan_every, minimum=1,
+                                    error=InvalidSettingsError)
+        self.max_sweeps = check_int("max_sweeps", max_sweeps, minimum=1,
+                                    error=InvalidSettingsError)
+        self.env = env
+        self.model = ModelLearner(env.variables, env.actions, alpha, min_samples)
+        self.value: Tree | None = None
+        self.q: dict[str, Tree] = {}
+        self._q_memo: dict[Obs, list[float]] = {}
+
+    # -- planning ---------------------------------------------------------------------
+    def plan(self) -> Tree:
+        """Incremental SVI: ``max_sweeps`` backups on the learned model from the last value."""
+        fmdp = self.model.fmdp(self.settings.gamma)
+        self.value, self.q = bellman_sweeps(fmdp, self.value, self.max_sweeps)
+        self._q_memo = {}
+        return self.value
+
+    def q_values(self, s: Obs) -> list[float]:
+        """Q(s, a) of every action from the last plan's Q trees (0 before the first plan)."""
+        found = self._q_memo.get(s)
+        if found is None:
+            if not self.q:
+                found = [0.0] * len(self.env.actions)
+            else:
+                variables = self.env.variables
+                found = [float(self.q[a].evaluate(s, variables)) for a in self.env.actions]
+            self._q_memo[s] = found
+        return found
+
+    # -- acting -----------------------------------------------------------------------
+    def choose(self, s: Obs) -> int:
+        """Epsilon-greedy on the Q trees (the acting phase)."""
+        return epsilon_greedy(np.array(self.q_values(s)), self.settings.epsilon, self.rng)
+
+    def observe(self, s: Obs, a: int, r: float, s_next: Obs, terminated: bool) -> float:
+        """The learning phase, and the planning phase when it is due; its wall time."""
+        self.model.update(s, a, r, s_next, terminated)
+        if self.model.n_samples % self.plan_every:
+            return 0.0
+        start = time.perf_counter()
+        self.plan()
+        return time.perf_counter() - start
+
+    def run_episode(self, seed: int | None = None) -> EpisodeResult:
+        """One episode of act / learn / plan.
+
+        Parameters
+        ----------
+        seed : int, optional
+            Passed to ``env.reset`` (give it for the first episode of a run only).
+
+        Returns
+        -------
+        EpisodeResult
+            ``tree_size``: leaves of the learned trees; ``update_seconds``: planning time;
+            ``active_steps``: steps an option chose (TeXDYNA; 0 for SPITI).
+        """
+        env, st = self.env, self.settings
+        s, _ = env.reset(seed=seed)
+        steps, total, planning = 0, 0.0, 0.0
+        self.active_steps = 0
+        terminated = bool(env.is_terminal(s))
+        while not terminated and steps < st.max_steps:
+            a = self.choose(s)
+            s_next, r, terminated, _, _ = env.step(a)
+            planning += self.observe(s, a, r, s_next, terminated)
+            steps, total, s = steps + 1, total + float(r), s_next
+        return EpisodeResult(
+            steps=steps, reward=total, reward_per_step=total / steps if steps else 0.0,
+            tree_size=self.model.n_leaves(), update_seconds=planning,
+            active_steps=self.active_steps, active_seconds=0.0, truncated=not terminated)
