@@ -73,7 +73,8 @@ def test_quick_run_has_every_figure_with_finite_numbers(quick):
             met = {True: "met", False: "missed", None: "n/a"}[verdict["met"]]
             assert line.startswith(f"{benchmarks.TITLES[key]} (goal {goal.text}: {met}): "), line
             assert verdict == {"goal": goal.text, "met": goal.met(results["figures"][key])}
-    assert [line.split()[0] for line in figure_lines] == ["1", "2", "3", "4", "5", "6", "memory"]
+    assert [line.split()[0] for line in figure_lines] == ["1", "2", "3", "4", "5", "6", "memory",
+                                                          "7", "8", "9"]
 
 
 @pytest.mark.slow
@@ -126,7 +127,7 @@ def test_figure_values_are_consistent(quick):
         assert vi["fest_error"] <= vi["target_error"] and vi["pymdptoolbox_error"] <= 1e-6
     for m, row in figures["agent_episodes"].items():
         assert row["episodes_per_second"] == pytest.approx(row["episodes"] / row["seconds"])
-        assert row["decay"] == (None if m == "q" else "eager")  # the constructors' default
+        assert row["decay"] == (None if m == "q" else "lazy")  # the learners' default
     # figure 1 compares each structure at the faster of the decays it timed
     for row in figures["update_time"].values():
         for name, seconds in (("fest", row["seconds_a"]), ("est", row["seconds_b"])):

@@ -23,6 +23,7 @@ from fest.settings import READINGS, Settings
 from fest.structures.decay import DecayedValue, LazyDecay, RawSlots, Saved, restore, saved
 from fest.structures.factored_est import FactoredEST
 from fest.structures.history import History, probable_histories
+from tests.history_strategies import random_walks
 
 N_VARS, N_VALUES, N_ACTIONS = 3, 3, 3
 ALL_STATES = [(a, b, c) for a in range(N_VALUES) for b in range(N_VALUES)
@@ -176,18 +177,9 @@ def _same(eager: FactoredEST, lazy: FactoredEST, where: str, states=ALL_STATES) 
     _close(_picture(eager, states), _picture(lazy, states), where)
 
 
-@st.composite
-def episodes(draw) -> History:
+def episodes():
     """A random walk: each step changes a random subset of the variables (or none)."""
-    n = draw(st.integers(1, 6))
-    states = [tuple(draw(st.integers(0, N_VALUES - 1)) for _ in range(N_VARS))]
-    for _ in range(n):
-        changed = draw(st.sets(st.integers(0, N_VARS - 1), max_size=N_VARS))
-        states.append(tuple((v + draw(st.integers(1, N_VALUES - 1))) % N_VALUES
-                            if i in changed else v for i, v in enumerate(states[-1])))
-    actions = [draw(st.integers(0, N_ACTIONS - 1)) for _ in range(n)]
-    rewards = [draw(st.sampled_from([0.0, 1.0, -1.0, 5.0])) for _ in range(n)]
-    return History(states, actions, rewards)
+    return random_walks(N_VARS, N_VALUES, N_ACTIONS)
 
 
 SETTINGS = st.builds(Settings, alpha=st.sampled_from([0.1, 0.5]),

@@ -126,12 +126,22 @@ def _line_lazy(fig: Mapping[str, Any], config: Config) -> str:
     return "; ".join(parts)
 
 
+def _sizes(row: Mapping[str, Any]) -> str:
+    return (f"{row['ratio_units']:.2f}x units ({row['est_units']} / {row['fest_units']}), "
+            f"{row['ratio_bytes']:.2f}x bytes ({row['est_bytes'] / 2**20:.2f} / "
+            f"{row['fest_bytes'] / 2**20:.2f} MiB); delta starts {row['ratio_units_delta']:.2f}x"
+            f" units ({row['fest-delta_units']}), {row['ratio_bytes_delta']:.2f}x bytes "
+            f"({row['fest-delta_bytes'] / 2**20:.2f} MiB)")
+
+
 def _line_size(fig: Mapping[str, Any], config: Config) -> str:
-    parts = [f"{case} {row['ratio_units']:.2f}x units ({row['est_units']} / {row['fest_units']}),"
-             f" {row['ratio_bytes']:.2f}x bytes ({row['est_bytes'] / 2**20:.2f} / "
-             f"{row['fest_bytes'] / 2**20:.2f} MiB)" for case, row in fig.items()]
-    return (f"optimal taxi policy, epsilon 0.1, max_steps {config.size_max_steps}, "
-            f"{config.size_episodes} episodes, decay {config.built_decay}: " + "; ".join(parts))
+    parts = [f"{case} {_sizes(row)}" for case, row in fig.items()]
+    q = [f"{case} Q(0), first {q['episodes']} episodes ({q['steps']} steps): delta starts "
+         f"{q['ratio_units_delta']:.2f}x units ({q['est_units']} / {q['fest-delta_units']})"
+         for case, row in fig.items() if (q := row.get("q_learner"))]
+    return (f"EST/F-EST; optimal taxi policy, epsilon 0.1, max_steps {config.size_max_steps}, "
+            f"{config.size_episodes} episodes, decay {config.built_decay}: "
+            + "; ".join(parts + q))
 
 
 def _line_env(row: Mapping[str, Any], config: Config) -> str:
@@ -166,11 +176,32 @@ def _line_memory(fig: Mapping[str, Any], config: Config) -> str:
             + "; ".join(parts))
 
 
+def _line_training(fig: Mapping[str, Any], config: Config) -> str:
+    parts = [f"{m} {row['ratio']:.2f}x (goal {row['bound']:g}; {row['steps_per_second']:,.0f} "
+             f"steps/s, {row['steps']} steps)" for m, row in fig.items() if isinstance(row, dict)]
+    return (f"{config.training_episodes} episodes, reading working, gymnasium "
+            f"{fig['gymnasium_steps_per_second']:,.0f} steps/s: " + "; ".join(parts))
+
+
+def _line_footprint(fig: Mapping[str, Any], config: Config) -> str:
+    parts = []
+    for domain, row in fig.items():
+        cells = [f"{name} {row[f'{name}/{d}']['bytes_per_unit']:.0f} B/unit"
+                 f" ({row[f'{name}/{d}']['units']} units) {d}"
+                 for d in ("lazy", "eager") for name in ("est", "fest")]
+        ratio = row["ratio/lazy"]
+        parts.append(f"{domain}: F-EST/EST {ratio['units']:.2f} units, {ratio['bytes']:.2f} "
+                     f"bytes (x{ratio['bytes_over_units']:.2f}); " + ", ".join(cells))
+    return (f"same {config.footprint_episodes} EST-learner episodes (working reading) in both: "
+            + "; ".join(parts))
+
+
 #: The numbers part of each figure's line.
 _LINES: dict[str, Callable[[Any, Config], str]] = {
     "update_time": _line_update, "lazy_decay": _line_lazy, "size_distractors": _line_size,
     "env_steps": _line_env, "value_iteration": _line_vi, "agent_episodes": _line_agents,
-    "memory": _line_memory}
+    "memory": _line_memory, "training": _line_training, "bytes_per_unit": _line_footprint,
+    "bytes_vs_units": _line_footprint}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

@@ -16,9 +16,11 @@ timed by :mod:`fest.experiments.timing`. Figures (keys of ``results["figures"]``
     ``--decay eager`` is asked for, but the eager times are measured.
 ``size_distractors``
     EST size / F-EST size (units, and deep bytes by :func:`fest.experiments.timing.deep_sizeof`)
-    on distractors with k = 0, 8, 32, 128, both fed the same episodes of an epsilon-greedy
-    optimal base policy; also the size after each episode and the UPDATE-TREE time of the
-    same replay, per episode, with eager and with lazy decay (notebook 10 plots them).
+    on distractors with k = 0, 8, 32, 128, EST, F-EST and F-EST with delta-coded start states
+    fed the same episodes of an epsilon-greedy optimal base policy, and at k = 128 also the
+    first episodes of a Q(0) learner; also the size after each episode and the UPDATE-TREE
+    time of the same replay, per episode, with eager and with lazy decay (notebook 10 plots
+    them). The goal is on the delta-coded store at the largest k, both workloads.
 ``env_steps``
     Steps per second of ``fest.make("taxi")`` and of ``gymnasium.make("Taxi-v4")`` on one
     random action sequence; the ratio fest / gymnasium.
@@ -30,12 +32,20 @@ timed by :mod:`fest.experiments.timing`. Figures (keys of ``results["figures"]``
     Episodes (and steps) per second of the Q, EST and F-EST learners on taxi.
 ``memory``
     Peak resident memory (``ru_maxrss``) of a child ``python -c`` per method running a taxi run.
+``training``
+    Training steps per second of the Q, EST and F-EST learners on taxi ("working" reading,
+    structure updates included) over the raw ``step`` rate of Gymnasium's unwrapped Taxi-v4
+    with random actions, in the same process, interleaved; each method against its own bound.
+``bytes_per_unit``
+    Deep bytes per unit of EST and F-EST on taxi and room after the same learning episodes.
+``bytes_vs_units``
+    F-EST/EST in deep bytes against F-EST/EST in units on coffee, taxi, room and distractors.
 
 A figure that raises does not stop the others (:func:`run_bench`).
 
 ``Config.decay`` (``--decay``) chooses the decay of the structures the bench builds itself
 (figures 1-3). The learners of figure 6 and ``memory`` are made by
-:func:`fest.learning.agents.make_structure` with the constructors' default decay, which
+:func:`fest.learning.agents.make_structure` with the learners' default decay (lazy), which
 figure 6 records.
 
 Settings that differ from Table 4.1 are named in the output: the learners run with
@@ -55,19 +65,25 @@ from typing import Any
 from fest.errors import UnknownNameError
 from fest.experiments.benchmarks_base import LEARNER_SETTINGS, Config, Goal
 from fest.experiments.benchmarks_structures import (
+    BYTES_PER_UNIT_GOAL,
+    BYTES_VS_UNITS_GOAL,
     LAZY_DECAY_GOAL,
     SIZE_DISTRACTORS_GOAL,
     UPDATE_TIME_GOAL,
+    figure_bytes_per_unit,
+    figure_bytes_vs_units,
     figure_lazy_decay,
     figure_size_distractors,
     figure_update_time,
 )
 from fest.experiments.benchmarks_throughput import (
     ENV_STEPS_GOAL,
+    TRAINING_GOAL,
     VALUE_ITERATION_GOAL,
     figure_agent_episodes,
     figure_env_steps,
     figure_memory,
+    figure_training,
     figure_value_iteration,
 )
 from fest.experiments.timing import machine_info
@@ -76,18 +92,22 @@ __all__ = ["FIGURES", "GOALS", "TITLES", "run_bench"]
 
 #: Keys of ``results["figures"]``, in the order they are measured and printed.
 FIGURES = ("update_time", "lazy_decay", "size_distractors", "env_steps", "value_iteration",
-           "agent_episodes", "memory")
+           "agent_episodes", "memory", "training", "bytes_per_unit", "bytes_vs_units")
 #: How each figure's printed line starts (also its line when it fails).
 TITLES = {"update_time": "1 update time F-EST/EST", "lazy_decay": "2 lazy/eager update time",
           "size_distractors": "3 EST/F-EST size on distractors",
           "env_steps": "4 env steps/s fest taxi / gymnasium Taxi-v4",
           "value_iteration": "5 value iteration time fest/pymdptoolbox",
-          "agent_episodes": "6 agent throughput on taxi", "memory": "memory"}
+          "agent_episodes": "6 agent throughput on taxi", "memory": "memory",
+          "training": "7 training steps/s on taxi / gymnasium Taxi-v4 raw steps/s",
+          "bytes_per_unit": "8 deep bytes per unit", "bytes_vs_units": "9 F-EST/EST bytes vs units"}
 #: The goal of each figure; None for a figure without one (a throughput, a footprint).
 GOALS: dict[str, Goal | None] = {
     "update_time": UPDATE_TIME_GOAL, "lazy_decay": LAZY_DECAY_GOAL,
     "size_distractors": SIZE_DISTRACTORS_GOAL, "env_steps": ENV_STEPS_GOAL,
-    "value_iteration": VALUE_ITERATION_GOAL, "agent_episodes": None, "memory": None}
+    "value_iteration": VALUE_ITERATION_GOAL, "agent_episodes": None, "memory": None,
+    "training": TRAINING_GOAL, "bytes_per_unit": BYTES_PER_UNIT_GOAL,
+    "bytes_vs_units": BYTES_VS_UNITS_GOAL}
 
 
 def run_bench(config: Config, only: Iterable[str] | None = None,
@@ -137,6 +157,9 @@ def run_bench(config: Config, only: Iterable[str] | None = None,
         "value_iteration": lambda: figure_value_iteration(config),
         "agent_episodes": lambda: figure_agent_episodes(config),
         "memory": lambda: figure_memory(config),
+        "training": lambda: figure_training(config),
+        "bytes_per_unit": lambda: figure_bytes_per_unit(config),
+        "bytes_vs_units": lambda: figure_bytes_vs_units(config),
     }
     results: dict[str, Any] = {
         "machine": dict(machine_info() if machine is None else machine),

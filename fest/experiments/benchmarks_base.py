@@ -54,6 +54,14 @@ class Config:
         Episodes per repetition of ``agent_episodes``.
     memory_episodes : int
         Episodes of the child runs of ``memory``.
+    training_episodes : int
+        Episodes per repetition of ``training`` (learning runs on taxi).
+    footprint_episodes : int
+        Episodes of the learning runs whose structures ``bytes_per_unit`` and
+        ``bytes_vs_units`` measure.
+    q_workload_episodes : int
+        First episodes of a Q(0) learner fed to the structures at the largest k of
+        ``size_distractors`` (long, exploratory episodes).
     agent_max_steps : int
         ``max_steps`` of the learners of ``agent_episodes`` and ``memory`` (10,000 is Table
         4.1's; quick mode truncates the long first episodes of Q).
@@ -81,6 +89,9 @@ class Config:
     vi_states: int = 1000
     agent_episodes: int = 10
     memory_episodes: int = 20
+    training_episodes: int = 30
+    footprint_episodes: int = 30
+    q_workload_episodes: int = 3
     agent_max_steps: int = LEARNER_SETTINGS.max_steps
     decay: str = "auto"
 
@@ -98,7 +109,8 @@ class Config:
         return cls(repeats=repeats, seed=seed, decay=decay, update_episodes=1,
                    lazy_sizes=(200, 400, 800), size_episodes=2, size_max_steps=60, lap_repeats=1,
                    env_steps=300, vi_states=30, agent_episodes=1, memory_episodes=1,
-                   agent_max_steps=100)
+                   agent_max_steps=100, training_episodes=2, footprint_episodes=2,
+                   q_workload_episodes=1)
 
     @property
     def built_decay(self) -> str:

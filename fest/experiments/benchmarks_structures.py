@@ -24,13 +24,16 @@ from fest.experiments.timing import deep_sizeof, interleaved, paired_ratio
 from fest.learning.agents import make_learner
 from fest.models.dp import value_iteration
 from fest.models.factored import Variable
-from fest.settings import Settings
+from fest.settings import READINGS, Settings
+from fest.structures.decay import DECAYS
 from fest.structures.est import ExtendedSequenceTree, update_tree
 from fest.structures.factored_est import FactoredEST
 from fest.structures.history import History
 
-__all__ = ["LAZY_DECAY_GOAL", "SIZE_DISTRACTORS_GOAL", "UPDATE_TIME_GOAL", "figure_lazy_decay",
-           "figure_size_distractors", "figure_update_time", "policy_episodes"]
+__all__ = ["BYTES_PER_UNIT_GOAL", "BYTES_VS_UNITS_GOAL", "LAZY_DECAY_GOAL", "LAZY_UPDATES",
+           "SIZE_DISTRACTORS_GOAL", "UPDATE_TIME_GOAL", "figure_bytes_per_unit",
+           "figure_bytes_vs_units", "figure_lazy_decay", "figure_size_distractors",
+           "figure_update_time", "policy_episodes"]
 
 #: A structure the figures build: ``(settings, decay) -> structure``.
 Builder = Callable[[Settings, str], Any]
@@ -63,10 +66,15 @@ class _Recorder:
         return self.env.is_terminal(s)
 
 
-def _learner_episodes(domain: str, method: str, episodes: int, seed: int) -> list[History]:
-    """The terminated episodes of one learning run (LEARNER_SETTINGS), as Histories."""
-    env = _Recorder(make(domain))
-    learner = make_learner(method, env, LEARNER_SETTINGS, np.random.default_rng(seed))
+def _learner_episodes(domain: str | tuple[str, Mapping[str, Any]], method: str, episodes: int,
+                      seed: int, settings: Settings = LEARNER_SETTINGS) -> list[History]:
+    """The terminated episodes of one learning run of ``episodes`` episodes, as Histories.
+
+    ``domain`` is a name, or ``(name, options of fest.make)``.
+    """
+    name, options = (domain, {}) if isinstance(domain, str) else domain
+    env = _Recorder(make(name, **options))
+    learner = make_learner(method, env, settings, np.random.default_rng(seed))
     for e in range(episodes):
         learner.run_episode(seed=seed if e == 0 else None)
     return env.episodes
@@ -195,14 +203,27 @@ LAZY_DECAY_GOAL = Goal("lazy update time at the largest / at the smallest size (
                        "<=", 2, _lazy_growth)
 
 
+#: ``update()`` calls per timed call of ``lazy_decay`` (one lazy update is about a
+#: microsecond, too short to time alone).
+LAZY_UPDATES = 10
+
+
+def _updates(structure: Any) -> Callable[[], None]:
+    def call() -> None:
+        for _ in range(LAZY_UPDATES):
+            structure.update()
+    return call
+
+
 def figure_lazy_decay(config: Config) -> dict[str, Any]:
     """Lazy / eager ``update()`` time at the sizes of ``config.lazy_sizes`` (units).
 
     For each structure and size, random-walk histories of taxi (50 steps, seeded) are added
     until ``size()`` reaches the size; the same histories build the lazy twin. Each
-    repetition times one ``update()`` of each (the psi of a new edge is 1, so a few decays
-    prune nothing: every repetition sees the same size). With ``config.decay == "eager"``
-    only the eager time is measured and the ratio is None.
+    repetition times :data:`LAZY_UPDATES` calls of ``update()`` of each, reported per call
+    (Table 4.1's decays: a value of 1 survives 89 updates of psi, so the repetitions prune
+    nothing and every one sees the same size). With ``config.decay == "eager"`` only the
+    eager time is measured and the ratio is None.
     """
     env = make("taxi")
     out: dict[str, Any] = {}
@@ -214,8 +235,9 @@ def figure_lazy_decay(config: Config) -> dict[str, Any]:
             for decay in config.compared_decays:
                 built[decay] = build(Settings(), decay)
                 _grow(built[decay], histories, _random_walks(env, rng, 50), target)
-            times = interleaved({d: (lambda s=s: s.update) for d, s in built.items()},
+            times = interleaved({d: (lambda s=s: _updates(s)) for d, s in built.items()},
                                 config.repeats)
+            times = {d: [t / LAZY_UPDATES for t in ts] for d, ts in times.items()}
             row: dict[str, Any] = {"size": int(built["eager"].size()),
                                    "eager_seconds": statistics.median(times["eager"]),
                                    "lazy_seconds": None, "ratio": None}
@@ -227,9 +249,16 @@ def figure_lazy_decay(config: Config) -> dict[str, Any]:
 
 
 # -- figure 3 ----------------------------------------------------------------------------------
-#: The goal of ``size_distractors`` (units, the thesis' measure).
-SIZE_DISTRACTORS_GOAL = Goal("EST/F-EST size in units (every k)", ">=", 1,
-                             lambda figure: [row["ratio_units"] for row in figure.values()])
+def _largest_k(figure: Mapping[str, Any]) -> Mapping[str, Any]:
+    return figure[max(figure, key=lambda key: int(key.split("=")[1]))]
+
+
+#: The goal of ``size_distractors`` (units, the thesis' measure): EST over F-EST with
+#: delta-coded starts at the largest k, on both workloads.
+SIZE_DISTRACTORS_GOAL = Goal(
+    "EST/F-EST (delta starts) size in units at the largest k, near-optimal and Q(0) episodes",
+    ">=", 10, lambda figure: [_largest_k(figure)["ratio_units_delta"],
+                              _largest_k(figure).get("q_learner", {}).get("ratio_units_delta")])
 
 
 def policy_episodes(env: Any, episodes: int, max_steps: int, epsilon: float,
@@ -287,38 +316,77 @@ def policy_episodes(env: Any, episodes: int, max_steps: int, epsilon: float,
     return out
 
 
+def _delta(variables: Any) -> Builder:
+    """F-EST (mode "thesis") with delta-coded start states over ``variables``."""
+    return lambda settings, decay: FactoredEST(settings, mode="thesis", variables=variables,
+                                               decay=decay, starts="delta")
+
+
+def _sizes(builders: Mapping[str, Builder], episodes: list[History], settings: Settings,
+           decay: str, deep: bool = True) -> dict[str, Any]:
+    """Units (after each episode and at the end) of each structure fed UPDATE-TREE on
+    ``episodes``, with ``deep`` its parts and deep bytes; ``ratio_units``/``ratio_bytes``: EST
+    over F-EST, ``..._delta``: EST over F-EST with delta-coded starts (for the builders
+    given)."""
+    row: dict[str, Any] = {}
+    for name, build in builders.items():
+        structure = build(settings, decay)
+        growth = []
+        for h in episodes:
+            update_tree(structure, h, settings)
+            growth.append(int(structure.size()))
+        row[f"{name}_units"] = int(structure.size())
+        row[f"{name}_growth"] = growth
+        if deep:
+            row[f"{name}_detail"] = structure.size(detail=True)
+            row[f"{name}_bytes"] = deep_sizeof(structure, skip=(Settings, Variable))
+    for suffix, name in (("", "fest"), ("_delta", "fest-delta")):
+        if name in builders:
+            row[f"ratio_units{suffix}"] = row["est_units"] / max(row[f"{name}_units"], 1)
+            if deep:
+                row[f"ratio_bytes{suffix}"] = row["est_bytes"] / max(row[f"{name}_bytes"], 1)
+    return row
+
+
 def figure_size_distractors(config: Config) -> dict[str, Any]:
     """EST / F-EST size (units and deep bytes) on distractors (base taxi) for each k.
 
-    Both structures get UPDATE-TREE (Table 4.1 settings, ``max_steps`` capped) on the same
-    episodes: the taxi optimal policy with the thesis epsilon (0.1) of random actions, episodes
-    over the cap dropped as the learner drops truncated ones. The structures measured are
-    built with ``config.built_decay``. ``<name>_growth`` is the size after each episode;
-    ``update`` holds, per ``"<name>/<decay>"``, the median UPDATE-TREE seconds of the whole
-    replay and of each episode (:func:`_replay_laps`).
+    EST, F-EST and F-EST with delta-coded starts (``fest-delta``) get UPDATE-TREE (Table 4.1
+    settings, ``max_steps`` capped) on the same episodes: the taxi optimal policy with the
+    thesis epsilon (0.1) of random actions, episodes over the cap dropped as the learner drops
+    truncated ones. The structures measured are built with ``config.built_decay``.
+    ``<name>_growth`` is the size after each episode; ``update`` holds, per
+    ``"<name>/<decay>"``, the median UPDATE-TREE seconds of the whole replay and of each
+    episode (:func:`_replay_laps`, EST and F-EST). At the largest k, ``q_learner`` holds the
+    units of EST and of F-EST with delta-coded starts for the first
+    ``config.q_workload_episodes`` terminated episodes of a Q(0) learner (Table 4.1 with
+    ``lambda_=0``, ``max_steps=config.agent_max_steps``): long, exploratory episodes (about
+    10^8 EST units at k = 128: no deep bytes there, they would take minutes to count); none
+    when ``config.q_workload_episodes`` is 0 (the goal is then n/a).
     """
     settings = Settings(max_steps=config.size_max_steps)
     out: dict[str, Any] = {}
+    largest = max(config.distractor_ks)
     for k in config.distractor_ks:
         env = make("distractors", base="taxi", k=k)
         episodes = policy_episodes(env, config.size_episodes, config.size_max_steps,
                                    settings.epsilon, config.seed)
-        row: dict[str, Any] = {"episodes": len(episodes),
-                               "steps": sum(len(h) for h in episodes)}
         builders = _structures(env.variables)
-        for name, build in builders.items():
-            structure = build(settings, config.built_decay)
-            growth = []
-            for h in episodes:
-                update_tree(structure, h, settings)
-                growth.append(int(structure.size()))
-            row[f"{name}_units"] = int(structure.size())
-            row[f"{name}_growth"] = growth
-            row[f"{name}_detail"] = structure.size(detail=True)
-            row[f"{name}_bytes"] = deep_sizeof(structure, skip=(Settings, Variable))
-        row["ratio_units"] = row["est_units"] / max(row["fest_units"], 1)
-        row["ratio_bytes"] = row["est_bytes"] / max(row["fest_bytes"], 1)
+        sized = {**builders, "fest-delta": _delta(env.variables)}
+        row: dict[str, Any] = {"episodes": len(episodes),
+                               "steps": sum(len(h) for h in episodes),
+                               **_sizes(sized, episodes, settings, config.built_decay)}
         row["update"] = _replay_laps(builders, episodes, settings, config)
+        if k == largest and config.q_workload_episodes:
+            learner_settings = LEARNER_SETTINGS.replace(max_steps=config.agent_max_steps)
+            q_episodes = _learner_episodes(("distractors", {"base": "taxi", "k": k}), "q",
+                                           config.q_workload_episodes, config.seed,
+                                           learner_settings)
+            row["q_learner"] = {"episodes": len(q_episodes),
+                                "steps": sum(len(h) for h in q_episodes),
+                                **_sizes({n: sized[n] for n in ("est", "fest-delta")},
+                                         q_episodes, learner_settings, config.built_decay,
+                                         deep=False)}
         out[f"k={k}"] = row
     return out
 
@@ -352,3 +420,76 @@ def _replay_laps(builders: Mapping[str, Builder], episodes: list[History],
     totals = interleaved(makers, config.lap_repeats)
     return {key: {"seconds": statistics.median(totals[key]), "episode_seconds": [
         statistics.median(column) for column in zip(*laps[key], strict=True)]} for key in makers}
+
+
+# -- footprints: bytes against units ----------------------------------------------------------
+#: The domains of ``bytes_vs_units`` (options of ``fest.make``), and of ``bytes_per_unit``.
+FOOTPRINT_DOMAINS: dict[str, tuple[str, dict[str, Any]]] = {
+    "coffee": ("coffee", {}), "taxi": ("taxi", {}), "room": ("room", {}),
+    "distractors": ("distractors", {"base": "taxi", "k": 8})}
+PER_UNIT_DOMAINS = ("taxi", "room")
+
+
+def _footprints(config: Config, domains: Iterable[str]) -> dict[str, Any]:
+    """Units and deep bytes of EST and F-EST after the same episodes, per domain.
+
+    The episodes are those of an EST learner ("working" reading, ``config.footprint_episodes``
+    episodes, ``config.seed``); on distractors, whose first learner episodes are thousands of
+    distinct states long (minutes of UPDATE-TREE), those of figure 3 (the epsilon-greedy
+    optimal taxi policy, ``config.size_episodes`` episodes of at most
+    ``config.size_max_steps`` steps). Each structure gets UPDATE-TREE on them with the
+    learners' default decay (lazy) and, for comparison, eager decay.
+    """
+    settings = READINGS["working"].replace(max_steps=config.agent_max_steps)
+    out: dict[str, Any] = {}
+    for key in domains:
+        name, options = FOOTPRINT_DOMAINS[key]
+        env = make(name, **options)
+        if name == "distractors":
+            episodes = policy_episodes(env, config.size_episodes, config.size_max_steps,
+                                       settings.epsilon, config.seed)
+        else:
+            episodes = _learner_episodes((name, options), "est", config.footprint_episodes,
+                                         config.seed, settings)
+        variables = env.variables
+        row: dict[str, Any] = {"episodes": len(episodes), "steps": sum(map(len, episodes))}
+        for decay in DECAYS:
+            for structure_name, build in _structures(variables).items():
+                structure = build(settings, decay)
+                for h in episodes:
+                    update_tree(structure, h, settings)
+                units = structure.size()
+                bytes_ = structure.size(detail=True, memory=True)["bytes"]
+                row[f"{structure_name}/{decay}"] = {
+                    "units": units, "bytes": bytes_, "bytes_per_unit": bytes_ / max(units, 1)}
+            est, fest = row[f"est/{decay}"], row[f"fest/{decay}"]
+            row[f"ratio/{decay}"] = {
+                "units": fest["units"] / max(est["units"], 1),
+                "bytes": fest["bytes"] / max(est["bytes"], 1)}
+            row[f"ratio/{decay}"]["bytes_over_units"] = (
+                row[f"ratio/{decay}"]["bytes"] / max(row[f"ratio/{decay}"]["units"], 1e-12))
+        out[key] = row
+    return out
+
+
+#: The goal of ``bytes_per_unit`` (the learners' default decay, lazy).
+BYTES_PER_UNIT_GOAL = Goal("deep bytes per unit, EST and F-EST, lazy decay", "<=", 16,
+                           lambda figure: [row[f"{n}/lazy"]["bytes_per_unit"]
+                                           for row in figure.values() for n in ("est", "fest")])
+
+
+def figure_bytes_per_unit(config: Config) -> dict[str, Any]:
+    """Deep bytes per unit of EST and F-EST on taxi and room (:func:`_footprints`)."""
+    return _footprints(config, PER_UNIT_DOMAINS)
+
+
+#: The goal of ``bytes_vs_units``: |(F-EST/EST in bytes) / (F-EST/EST in units) - 1|.
+BYTES_VS_UNITS_GOAL = Goal("|(F-EST/EST bytes) / (F-EST/EST units) - 1|, lazy decay", "<=",
+                           0.1, lambda figure: [abs(row["ratio/lazy"]["bytes_over_units"] - 1)
+                                                for row in figure.values()])
+
+
+def figure_bytes_vs_units(config: Config) -> dict[str, Any]:
+    """F-EST/EST in deep bytes against F-EST/EST in units, on coffee, taxi, room and
+    distractors (k = 8) (:func:`_footprints`)."""
+    return _footprints(config, FOOTPRINT_DOMAINS)

@@ -25,10 +25,12 @@ from fest.experiments.timing import compare, interleaved, paired_ratio
 from fest.learning.agents import make_structure
 from fest.models.dp import policy_iteration, value_iteration
 from fest.models.mdp import MDP
+from fest.settings import READINGS
 
-__all__ = ["ENV_STEPS_GOAL", "EPISODE_STEPS", "GYM_TAXI_ACTIONS", "VALUE_ITERATION_GOAL",
-           "VI_PARAMETERS", "VI_TARGET_ERROR", "figure_agent_episodes", "figure_env_steps",
-           "figure_memory", "figure_value_iteration"]
+__all__ = ["ENV_STEPS_GOAL", "EPISODE_STEPS", "GYM_TAXI_ACTIONS", "TRAINING_BOUNDS",
+           "TRAINING_GOAL", "VALUE_ITERATION_GOAL", "VI_PARAMETERS", "VI_TARGET_ERROR",
+           "figure_agent_episodes", "figure_env_steps", "figure_memory", "figure_training",
+           "figure_value_iteration"]
 
 #: Stopping accuracy both value-iteration solvers are tuned to reach (max |V - V*|).
 VI_TARGET_ERROR = 1e-6
@@ -193,7 +195,7 @@ def figure_agent_episodes(config: Config) -> dict[str, Any]:
     Each repetition is a fresh ``fest.experiments.runs.run`` of ``config.agent_episodes``
     episodes with the same seed, so each method repeats the same episodes; LEARNER_SETTINGS
     with ``max_steps=config.agent_max_steps``. The learners' structures are made by
-    :func:`fest.learning.agents.make_structure`, with the constructors' default decay:
+    :func:`fest.learning.agents.make_structure`, with the learners' default decay (lazy):
     ``decay`` names it (None for q, which has no structure).
     """
     methods = ("q", "est", "fest")
@@ -217,6 +219,61 @@ def figure_agent_episodes(config: Config) -> dict[str, Any]:
                   "episodes_per_second": config.agent_episodes / seconds,
                   "steps_per_second": steps[m] / seconds,
                   "decay": None if structure is None else structure.decay}
+    return out
+
+
+# -- training throughput -----------------------------------------------------------------------
+#: Per method: training steps per second / Gymnasium's raw Taxi-v4 steps per second to reach.
+TRAINING_BOUNDS = {"q": 4.0, "est": 1.0, "fest": 0.7}
+#: The goal of ``training``: every method at or above its bound (the values are shares of it).
+TRAINING_GOAL = Goal("training steps/s / gymnasium raw Taxi-v4 steps/s, as a share of each "
+                     "method's bound (" + ", ".join(f"{m} {b:g}" for m, b in
+                                                   TRAINING_BOUNDS.items()) + ")", ">=", 1,
+                     lambda figure: [figure[m]["ratio"] / b for m, b in TRAINING_BOUNDS.items()])
+
+
+def figure_training(config: Config) -> dict[str, Any]:
+    """Training steps per second on taxi over Gymnasium's raw Taxi-v4 step rate (interleaved).
+
+    Each repetition times, for each learner of :data:`TRAINING_BOUNDS`, a fresh
+    ``fest.experiments.runs.run`` of ``config.training_episodes`` episodes on taxi with the
+    "working" reading (structure updates included; the learners' default decay), and
+    ``config.env_steps`` ``step`` calls of ``gymnasium.make("Taxi-v4").unwrapped`` with
+    uniformly random actions (reset on termination), all in this process. The ratio of a
+    method is the median over repetitions of (its steps per second / gymnasium's of the same
+    repetition). Gymnasium missing: the figure fails.
+    """
+    import gymnasium  # optional: the comparison needs it, fest does not
+
+    settings = READINGS["working"].replace(max_steps=config.agent_max_steps)
+    steps: dict[str, int] = {}
+    genv = gymnasium.make("Taxi-v4").unwrapped
+    actions = np.random.default_rng(config.seed).integers(6, size=config.env_steps).tolist()
+
+    def gym_steps() -> None:
+        genv.reset(seed=config.seed)
+        for a in actions:
+            if genv.step(a)[2]:
+                genv.reset()
+
+    def maker(method: str) -> Callable[[], Callable[[], object]]:
+        def call() -> None:
+            table = run("taxi", method, runs=1, episodes=config.training_episodes,
+                        seed=config.seed, settings=settings, progress=False)
+            steps[method] = int(table["steps"].sum())
+        return lambda: call
+    makers = {m: maker(m) for m in TRAINING_BOUNDS}
+    makers["gymnasium"] = lambda: gym_steps
+    times = interleaved(makers, config.repeats)
+    gym_rates = [config.env_steps / t for t in times["gymnasium"]]
+    out: dict[str, Any] = {"gymnasium_steps_per_second": statistics.median(gym_rates)}
+    for m in TRAINING_BOUNDS:
+        rates = [steps[m] / t for t in times[m]]
+        out[m] = {"episodes": config.training_episodes, "steps": steps[m],
+                  "steps_per_second": statistics.median(rates),
+                  "ratio": statistics.median(r / g for r, g in zip(rates, gym_rates,
+                                                                   strict=True)),
+                  "bound": TRAINING_BOUNDS[m]}
     return out
 
 

@@ -13,7 +13,6 @@ import importlib.metadata
 import os
 import platform
 import statistics
-import sys
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from contextlib import contextmanager
@@ -23,6 +22,7 @@ from typing import Any
 
 from fest.checks import check_int
 from fest.errors import InvalidSettingsError
+from fest.structures.sequence import deep_sizeof
 
 __all__ = ["MIN_REPEATS", "Comparison", "compare", "deep_sizeof", "interleaved", "machine_info",
            "paired_ratio"]
@@ -172,44 +172,6 @@ def compare(make_a: Callable[[], Callable[[], object]], make_b: Callable[[], Cal
     times = interleaved({"a": make_a, "b": make_b}, repeats, clock)
     return Comparison(paired_ratio(times["a"], times["b"]), statistics.median(times["a"]),
                       statistics.median(times["b"]))
-
-
-def deep_sizeof(obj: object, skip: tuple[type, ...] = ()) -> int:
-    """Bytes of ``obj`` and of everything it references, each object counted once.
-
-    Follows containers (dict keys and values, list, tuple, set, frozenset), instance
-    ``__dict__`` and ``__slots__``. Classes, modules, functions and instances of ``skip``
-    (shared descriptions such as Settings or Variables) are not counted.
-
-    Examples
-    --------
-    >>> inner = (1.5, 2.5)
-    >>> deep_sizeof([inner, inner]) == (sys.getsizeof([inner, inner]) + sys.getsizeof(inner)
-    ...                                 + 2 * sys.getsizeof(1.5))
-    True
-    """
-    ignored = (type, type(sys), type(deep_sizeof), type(len), *skip)
-    seen: set[int] = set()
-    stack = [obj]
-    total = 0
-    while stack:
-        o = stack.pop()
-        if id(o) in seen or isinstance(o, ignored):
-            continue
-        seen.add(id(o))
-        total += sys.getsizeof(o)
-        if isinstance(o, dict):
-            stack.extend(o.keys())
-            stack.extend(o.values())
-        elif isinstance(o, (list, tuple, set, frozenset)):
-            stack.extend(o)
-        if hasattr(o, "__dict__"):
-            stack.append(vars(o))
-        for klass in type(o).__mro__:
-            for slot in getattr(klass, "__slots__", ()):
-                if hasattr(o, slot):
-                    stack.append(getattr(o, slot))
-    return total
 
 
 def machine_info() -> dict[str, Any]:

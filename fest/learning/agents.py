@@ -49,6 +49,8 @@ METHODS = {
     "est": "Q(lambda) with an Extended Sequence Tree (Alg. 4)",
     "fest": "Q(lambda) with Factored-EST, mode 'thesis' (Alg. 13)",
     "fest-exact": "Q(lambda) with Factored-EST, mode 'exact'",
+    "fest-delta": "Q(lambda) with Factored-EST, mode 'thesis', delta-coded start states "
+                  "(beyond the thesis)",
     "hexq": "HEXQ (Alg. 6): discovered hierarchy, sub-MDPs solved by SMDP Q-learning",
     "spiti": "SPITI (SDYNA): ITI-learned model trees, incremental SVI, epsilon-greedy",
     "texdyna": "TeXDYNA (Alg. 7): SPITI choosing among options discovered from the model",
@@ -57,7 +59,8 @@ METHODS = {
 LEARNERS = {"spiti": SPITI, "texdyna": TeXDYNA}
 #: Names of the methods as the thesis writes them (figures, tables, messages).
 METHOD_LABELS = {"q": "Q-learning", "est": "EST", "fest": "factored-EST",
-                 "fest-exact": "factored-EST (exact)", "hexq": "HEXQ", "spiti": "SPITI",
+                 "fest-exact": "factored-EST (exact)",
+                 "fest-delta": "factored-EST (delta starts)", "hexq": "HEXQ", "spiti": "SPITI",
                  "texdyna": "TeXDYNA"}
 
 
@@ -68,21 +71,38 @@ def check_method(method: object) -> str:
     return method
 
 
-def make_structure(method: str, settings: Settings, env: Any) -> SequenceStructure | None:
+def make_structure(method: str, settings: Settings, env: Any,
+                   decay: str = "lazy") -> SequenceStructure | None:
     """The sequence structure of ``method`` (None for "q").
+
+    Parameters
+    ----------
+    method : str
+        A key of :data:`METHODS`.
+    settings : Settings
+    env : env
+        Its ``variables`` (Factored-EST).
+    decay : {"lazy", "eager"}
+        The structure's decay: lazy by default (O(items expiring) per update; the same
+        structure as eager, tests/test_est_lazy.py, tests/test_factored_est_lazy.py), eager
+        the reference (docs/internals.md#decay).
 
     Raises
     ------
     UnknownNameError
         If ``method`` is not in :data:`METHODS`.
+    InvalidSettingsError
+        If ``decay`` is not one of :data:`fest.structures.decay.DECAYS`.
     """
     check_method(method)
     if method == "q":
         return None
     if method == "est":
-        return ExtendedSequenceTree(settings)
+        return ExtendedSequenceTree(settings, decay=decay)
     mode = "exact" if method == "fest-exact" else "thesis"
-    return FactoredEST(settings, variables=env.variables, mode=mode)
+    starts = "delta" if method == "fest-delta" else "tree"
+    return FactoredEST(settings, variables=env.variables, mode=mode, decay=decay,
+                       starts=starts)
 
 
 class Learner:
@@ -256,7 +276,7 @@ def make_learner(method: str, env: EnvSpec, settings: Settings,
     >>> make_learner("sarsa", None, Settings(), np.random.default_rng(0))
     Traceback (most recent call last):
     ...
-    fest.errors.UnknownNameError: unknown method 'sarsa'; expected one of ['est', 'fest', 'fest-exact', 'hexq', 'q', 'spiti', 'texdyna']
+    fest.errors.UnknownNameError: unknown method 'sarsa'; expected one of ['est', 'fest', 'fest-delta', 'fest-exact', 'hexq', 'q', 'spiti', 'texdyna']
     """  # noqa: E501
     check_method(method)  # before any env is built
     env = make_env(env)

@@ -90,8 +90,8 @@ class QLearning:
 
     def is_greedy(self, state: State, action: int) -> bool:
         """True if ``action`` has the maximal Q value in ``state`` (ties count as greedy)."""
-        row = self.Q[state]
-        return bool(row[action] == row.max())
+        values = self.Q[state].tolist()  # Python's max on a short list beats numpy's
+        return values[action] == max(values)
 
     def next_action(self, state: State, action: int) -> None:
         """Tell the learner the action about to be taken in ``state``: cut traces if exploratory.
@@ -135,8 +135,9 @@ class QLearning:
         if (reward.__class__ is not float and not is_real(reward)) or not math.isfinite(reward):
             raise InvalidHistoryError(f"reward must be a finite number, got {reward!r}")
         s = self.settings
-        target = reward if terminated else reward + s.gamma * float(self.Q[next_state].max())
-        delta = target - float(self.Q[state][action])
+        # plain floats: the same IEEE arithmetic without numpy's per-scalar overhead
+        target = reward if terminated else reward + s.gamma * max(self.Q[next_state].tolist())
+        delta = target - self.Q[state].item(action)
         if s.lambda_ == 0:  # Alg. 3 line 8, no trace bookkeeping
             self.Q[state][action] += s.alpha * delta
             return delta

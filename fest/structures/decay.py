@@ -88,12 +88,15 @@ class LazyDecay:
         self.now = 0
         self._powers = [1.0]
         self._heap: list[tuple[int, int, Hashable]] = []
-        self._token: dict[Hashable, int] = {}  # key -> sequence number of its live record
+        # key -> [expiry of its live heap record, that record's sequence number, value as
+        # last written, stamp of that write]: one live record per key
+        self._live: dict[Hashable, list[Any]] = {}
         self._seq = 0
+        self._one: tuple[int | None] | None = None  # (expiry of 1.0 written at update 0,)
 
     def __len__(self) -> int:
         """Number of keys with a live record (written and neither forgotten nor expired)."""
-        return len(self._token)
+        return len(self._live)
 
     def power(self, k: int) -> float:
         """``decay`` multiplied into 1.0 ``k`` times (the cached table)."""
@@ -104,7 +107,10 @@ class LazyDecay:
 
     def read(self, value: float, stamp: int) -> float:
         """A value written at update ``stamp``, decayed to now: ``value * P[now - stamp]``."""
-        return value if self.decay == 1.0 else value * self.power(self.now - stamp)
+        if self.decay == 1.0:
+            return value
+        k, powers = self.now - stamp, self._powers
+        return value * (powers[k] if k < len(powers) else self.power(k))
 
     def _below(self, value: float, k: int) -> bool:
         return value * self.power(k) < self.threshold
@@ -135,17 +141,29 @@ class LazyDecay:
         InvalidModelError
             If the clock holds values already or ``now`` is not an integer >= 0.
         """
-        if self._token:
+        if self._live:
             raise InvalidModelError("only a clock that holds no value can be restored")
         self.now = check_int("update count", now, minimum=0, error=InvalidModelError)
 
     def touch(self, key: Hashable, value: float) -> int:
         """Record that ``key`` now holds ``value``; return the stamp (``now``) to store with it.
 
-        Earlier records of ``key`` become stale; the queue is compacted when stale records
-        outnumber live ones, so its length stays O(live keys).
+        A key keeps one heap record. When the new value stays at or above the threshold
+        until that record's expiry (the common case: psi and xi only grow at a write) the
+        record is kept as it is, and :meth:`advance` recomputes the expiry when it pops;
+        otherwise a new record replaces it (the old one becomes stale, and the queue is
+        compacted when stale records outnumber live ones).
         """
-        return self._record(key, value, self.now)
+        live = self._live.get(key)
+        now = self.now
+        if live is not None:
+            last = live[0] - 1 - now  # updates from now to just before the recorded expiry
+            powers = self._powers
+            if last <= 0 or value * (powers[last] if last < len(powers) else self.power(last)) \
+                    >= self.threshold:
+                live[2], live[3] = value, now
+                return now
+        return self._record(key, value, now)
 
     def rewrite(self, key: Hashable, value: float, stamp: int) -> int:
         """Record that ``key`` holds ``value`` as written at update ``stamp`` (a saved value).
@@ -170,36 +188,57 @@ class LazyDecay:
         return self._record(key, value, stamp)
 
     def _record(self, key: Hashable, value: float, stamp: int) -> int:
-        self._seq += 1
-        when = self.expiry(value, stamp)
-        if when is None:
-            self._token.pop(key, None)
+        """A new heap record for ``key`` (the only live one), or none if it never expires."""
+        if value == 1.0:  # every new item: its lifetime is one number per clock
+            if self._one is None:
+                self._one = (self.expiry(1.0, 0),)
+            life = self._one[0]
+            when = None if life is None else stamp + life
         else:
-            self._token[key] = self._seq
-            heapq.heappush(self._heap, (when, self._seq, key))
-            if len(self._heap) > 2 * len(self._token) + 64:
-                self._heap = [r for r in self._heap if self._token.get(r[2]) == r[1]]
-                heapq.heapify(self._heap)
+            when = self.expiry(value, stamp)
+        if when is None:
+            self._live.pop(key, None)
+            return stamp
+        self._seq += 1
+        self._live[key] = [when, self._seq, value, stamp]
+        heapq.heappush(self._heap, (when, self._seq, key))
+        if len(self._heap) > 2 * len(self._live) + 64:
+            live = self._live
+            self._heap = [r for r in self._heap if live.get(r[2], (0, 0))[1] == r[1]]
+            heapq.heapify(self._heap)
         return stamp
 
     def forget(self, key: Hashable) -> None:
         """Drop ``key`` (its item was removed); unknown keys are ignored."""
-        self._token.pop(key, None)
+        self._live.pop(key, None)
 
     def advance(self) -> list[Hashable]:
         """One update: ``now += 1``; return the keys that expire at it, in queue order.
 
-        Expired keys are forgotten. Queue order is (expiry, write order); callers whose
-        result must not depend on it process the whole list as one set.
+        A popped record whose key was written again since is pushed back at the expiry of
+        its last write (computed now, by :meth:`expiry`), so that a key has one record
+        however often it is written. Expired keys are forgotten. Queue order is (expiry,
+        first write of the record); callers whose result must not depend on it process the
+        whole list as one set.
         """
         self.now += 1
+        now = self.now
         expired = []
-        heap, token = self._heap, self._token
-        while heap and heap[0][0] <= self.now:
+        heap, live = self._heap, self._live
+        while heap and heap[0][0] <= now:
             _, seq, key = heapq.heappop(heap)
-            if token.get(key) == seq:
-                del token[key]
+            record = live.get(key)
+            if record is None or record[1] != seq:
+                continue  # stale: forgotten, or replaced by a newer record
+            when = self.expiry(record[2], record[3])
+            if when is None:
+                del live[key]
+            elif when <= now:
+                del live[key]
                 expired.append(key)
+            else:
+                record[0] = when
+                heapq.heappush(heap, (when, seq, key))
         return expired
 
 

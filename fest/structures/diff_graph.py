@@ -61,14 +61,24 @@ class Entry(StoredValue):
 
 
 class GraphNode:
-    """A graph node ``<x, v, D>``: its label, entries D (by key) and outgoing links."""
+    """A graph node ``<x, v, D>``: its label, entries D (by key) and outgoing links.
 
-    __slots__ = ("D", "label", "out")
+    The labels the links lead to are stored as a tuple in the order the links were made
+    (most nodes have one link or none, and a tuple of one costs a quarter of a set);
+    :attr:`out` reads them as a set.
+    """
+
+    __slots__ = ("D", "_out", "label")
 
     def __init__(self, label: Label) -> None:
         self.label = label
         self.D: dict[tuple[object, Diff | None], Entry] = {}
-        self.out: set[Label] = set()
+        self._out: tuple[Label, ...] = ()
+
+    @property
+    def out(self) -> set[Label]:
+        """The labels this node's links lead to (a new set)."""
+        return set(self._out)
 
 
 def _check_diff(S: Sequence[Sequence[int]]) -> Diff:
@@ -92,6 +102,9 @@ class DifferenceGraph:
     new_entry : callable, optional
         Makes a new entry as ``new_entry(link, R, key)``; default :class:`Entry`
         (Factored-EST's lazy decay passes an entry type whose xi decays on read).
+    labels : dict, optional
+        Shared by the graphs of one structure: every label is stored as one tuple object
+        for all of them (interned), not one per graph node.
 
     Notes
     -----
@@ -115,10 +128,16 @@ class DifferenceGraph:
     (1, 2)
     """
 
-    def __init__(self, new_entry: Callable[[object, float, Diff | None], Entry] = Entry
-                 ) -> None:
+    __slots__ = ("_labels", "_n_diff_refs", "_n_entries", "_n_links", "new_entry", "nodes")
+
+    def __init__(self, new_entry: Callable[[object, float, Diff | None], Entry] = Entry,
+                 labels: dict[Label, Label] | None = None) -> None:
         self.nodes: dict[Label, GraphNode] = {}
         self.new_entry = new_entry
+        # label -> its one shared tuple (interned across the graphs that share this dict)
+        self._labels: dict[Label, Label] = {} if labels is None else labels
+        # kept by every change, so that a structure's size is O(1) to read
+        self._n_links = self._n_entries = self._n_diff_refs = 0
 
     def __len__(self) -> int:
         """Number of graph nodes."""
@@ -126,13 +145,24 @@ class DifferenceGraph:
 
     @property
     def n_links(self) -> int:
-        """Number of links between graph nodes."""
-        return sum(len(n.out) for n in self.nodes.values())
+        """Number of links between graph nodes (a counter; O(1))."""
+        return self._n_links
 
     @property
     def n_entries(self) -> int:
-        """Number of entries over all nodes."""
-        return sum(len(n.D) for n in self.nodes.values())
+        """Number of entries over all nodes (a counter; O(1))."""
+        return self._n_entries
+
+    @property
+    def n_diff_refs(self) -> int:
+        """References of entry keys beyond their node: ``|S| - 1`` per key S of two or more
+        variables (Factored-EST mode "exact"; 0 for entries keyed by their link only)."""
+        return self._n_diff_refs
+
+    def _count_entry(self, key: Diff | None, sign: int) -> None:
+        self._n_entries += sign
+        if key is not None and len(key) > 1:
+            self._n_diff_refs += sign * (len(key) - 1)
 
     def entries(self) -> Iterator[tuple[GraphNode, Entry]]:
         """Every (node, entry) pair, nodes in label order, entries in insertion order."""
@@ -144,6 +174,7 @@ class DifferenceGraph:
     def _node(self, label: Label) -> GraphNode:
         node = self.nodes.get(label)
         if node is None:
+            label = self._labels.setdefault(label, label)
             node = self.nodes[label] = GraphNode(label)
         return node
 
@@ -180,14 +211,16 @@ class DifferenceGraph:
         for i, label in enumerate(S):  # line 3
             current = self._node(label)  # lines 4-9
             if i < len(S) - 1:  # line 10, erratum i < k (0-based: i + 1 < k)
-                self._node(S[i + 1])
-                current.out.add(S[i + 1])  # line 11
+                if S[i + 1] not in current._out:
+                    current._out += (self._node(S[i + 1]).label,)  # line 11
+                    self._n_links += 1
         if current is None:  # lines 14-16
             current = self._node(EMPTY)
         entry = current.D.get((link, key))
         if entry is not None:
             return entry, False
         entry = current.D[(link, key)] = self.new_entry(link, R, key)  # line 18
+        self._count_entry(key, 1)
         return entry, True
 
     def find(self, S: Sequence[Sequence[int]], link: object,
@@ -212,7 +245,7 @@ class DifferenceGraph:
         labels = (_check_diff(S) if check else S) or (EMPTY,)
         for i, label in enumerate(labels):
             node = self.nodes.get(label)
-            if node is None or (i + 1 < len(labels) and labels[i + 1] not in node.out):
+            if node is None or (i + 1 < len(labels) and labels[i + 1] not in node._out):
                 return None
         return node.D.get((link, key))
 
@@ -235,11 +268,13 @@ class DifferenceGraph:
             raise InvalidModelError("only an empty graph can be restored")
         for label, out in links.items():
             label = _check_diff((label,))[0] if label != EMPTY else EMPTY
-            self._node(label).out = {tuple(target) for target in out}
+            self._node(label)._out = tuple(dict.fromkeys(tuple(target) for target in out))
+            self._n_links += len(self.nodes[label]._out)
         for label, node in self.nodes.items():
-            if not node.out <= self.nodes.keys():
+            missing = sorted(node.out - self.nodes.keys())
+            if missing:
                 raise InvalidModelError(f"a link of graph node {label} leads to "
-                                        f"{sorted(node.out - self.nodes.keys())}, not stored")
+                                        f"{missing}, not stored")
 
     def restore_entry(self, label: Label, link: object, R: float,
                       key: Diff | None = None) -> Entry:
@@ -261,6 +296,7 @@ class DifferenceGraph:
         if (link, key) in node.D:
             raise InvalidModelError(f"an entry repeats a key of graph node {label}")
         entry = node.D[(link, key)] = self.new_entry(link, R, key)
+        self._count_entry(key, 1)
         return entry
 
     def chains(self) -> dict[Label, list[Diff]]:
@@ -278,7 +314,7 @@ class DifferenceGraph:
         """
         into: dict[Label, list[Label]] = {}
         for node in self.nodes.values():
-            for target in node.out:
+            for target in node._out:
                 into.setdefault(target, []).append(node.label)
         result: dict[Label, list[Diff]] = {}
         for label in sorted(self.nodes):
@@ -333,7 +369,7 @@ class DifferenceGraph:
             var, value = ("", "∅") if label == EMPTY else value_label(variables, *label)
             G.add_node(label, kind="diff", variable=var, value=value, entries=entries)
         for label in sorted(self.nodes):
-            for target in sorted(self.nodes[label].out):
+            for target in sorted(self.nodes[label]._out):
                 G.add_edge(label, target, kind="link")
         return G
 
@@ -381,6 +417,8 @@ class DifferenceGraph:
                 if entry.xi < threshold:  # lines 10-12
                     del node.D[k]
                     removed.append(entry)
+        for entry in removed:
+            self._count_entry(entry.diff, -1)
         self.prune_nodes()
         return removed
 
@@ -398,6 +436,7 @@ class DifferenceGraph:
         if node is None or node.D.get((entry.link, entry.diff)) is not entry:
             raise InvalidStateError(f"{entry!r} is not an entry of node {label!r}")
         del node.D[(entry.link, entry.diff)]
+        self._count_entry(entry.diff, -1)
 
     def prune_nodes(self) -> None:
         """UPDATE-GRAPH lines 14-32: remove nodes without entries that reach no entry.
@@ -408,18 +447,21 @@ class DifferenceGraph:
         those with entries and those linking, through nodes of the graph, to one.
         """
         E = {label for label, node in self.nodes.items()  # lines 2, 14-17
-             if not node.D and not node.out}
+             if not node.D and not node._out}
         grown = bool(E)  # with E empty no node can join it: out <= E means no links
         while grown:  # lines 19-29
             grown = False
             for label, node in self.nodes.items():
                 if label in E or node.D:
                     continue
-                if node.out <= E:  # line 25: H - E is empty
+                if all(target in E for target in node._out):  # line 25: H - E is empty
                     E.add(label)
                     grown = True
         for label in E:  # lines 30-32
-            del self.nodes[label]
+            self._n_links -= len(self.nodes.pop(label)._out)
         if E:
             for node in self.nodes.values():
-                node.out -= E  # links into removed nodes go with them
+                if any(target in E for target in node._out):  # links into them go too
+                    before = len(node._out)
+                    node._out = tuple(target for target in node._out if target not in E)
+                    self._n_links -= before - len(node._out)

@@ -16,14 +16,19 @@ O(items expiring) instead of O(size), and removes what the eager update removes.
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 
 import networkx as nx
 
 from fest.errors import InvalidActionError, InvalidModelError
 from fest.settings import Settings, check_settings
 from fest.structures.decay import DECAYS, DecayedValue, LazyDecay, RawSlots, Saved, restore
-from fest.structures.history import History, check_history, probable_histories
+from fest.structures.history import (
+    History,
+    check_history,
+    probable_histories,
+    probable_source,
+)
 from fest.structures.sequence import Node, SequenceBase, SequenceStructure
 
 __all__ = ["DECAYS", "Cursor", "ESTNode", "ExtendedSequenceTree", "SequenceStructure",
@@ -168,22 +173,34 @@ class ExtendedSequenceTree(SequenceBase):
         InvalidHistoryError
             If ``history`` is not a History.
         """
-        check_history(history)
+        source = probable_source(check_history(history))
+        if source is not None:  # a probable history: its episode's returns, computed once
+            probable, k = source
+            episode = probable.episode
+            self._add_path(episode.states, episode.actions, probable.returns, probable.paths[k])
+            return
+        self._add_path(history.states, history.actions, history.returns(self.settings.gamma),
+                       range(len(history)))
+
+    def _add_path(self, S: Sequence[State], A: Sequence[int], G: Sequence[float],
+                  path: Iterable[int]) -> None:
+        """Insert the steps at positions ``path``: ``A[p]`` taken in ``S[p]``, return ``G[p]``."""
         alpha = self.settings.alpha
-        returns = history.returns(self.settings.gamma)
         node = self.root
-        for i, a in enumerate(history.actions):
-            s, R_i = history.states[i], returns[i]
+        for p in path:
+            s, a, R_i = S[p], A[p], G[p]
             edge = node.children.get(a)
             if edge is None:
                 child = self._new_child(node, a)
                 child.continuation[s] = self._new_tuple(child, s, R_i)
+                self._units += 5 + len(s)  # an edge 3, a tuple k + 2
             else:
                 edge.psi += 1.0
                 child = edge.child
                 entry = child.continuation.get(s)
                 if entry is None:
                     child.continuation[s] = self._new_tuple(child, s, R_i)
+                    self._units += 2 + len(s)
                 else:
                     entry.xi += 1.0
                     entry.R += alpha * (R_i - entry.R)
@@ -232,6 +249,7 @@ class ExtendedSequenceTree(SequenceBase):
                     del node.children[a]
                     continue
                 stack.append(child)
+        self._units = self._count()["total"]  # eager decay visits everything anyway
 
     def _update_lazy(self) -> None:
         """UPDATE-NODE from the expiry queues: remove what the eager update removes.
@@ -248,13 +266,15 @@ class ExtendedSequenceTree(SequenceBase):
             node = entry.node
             if node.continuation.get(entry.state) is entry:  # not gone with a subtree
                 del node.continuation[entry.state]
+                self._units -= len(entry.state) + 2
                 if not node.continuation:
                     self._remove(node.up, self._forget)
 
     def _forget(self, node: ESTNode) -> None:
         """Take the tuples of a removed node out of the queue."""
-        for entry in node.continuation.values():
+        for state, entry in node.continuation.items():
             self._xi.forget(entry)
+            self._units -= len(state) + 2
         node.continuation = {}  # marks its tuples as removed
 
     def restore_child(self, parent: ESTNode, action: int, psi: Saved,
@@ -288,11 +308,13 @@ class ExtendedSequenceTree(SequenceBase):
         if not continuation:
             raise InvalidModelError("a node without continuation is never stored")
         node = self._new_child(parent, action)
+        self._units += 3
         restore(parent.children[action], "psi", psi)
         for state, xi, R in continuation:
             if state in node.continuation:
                 raise InvalidModelError(f"state {state} appears twice in a continuation")
             entry = node.continuation[state] = self._new_tuple(node, state, float(R))
+            self._units += len(state) + 2
             restore(entry, "xi", xi)
         return node
 
@@ -346,23 +368,35 @@ class ExtendedSequenceTree(SequenceBase):
         return {path: (psi, {s: (e.xi, e.R) for s, e in node.continuation.items()})
                 for path, psi, node in sorted(self._walk(), key=lambda item: item[0])}
 
-    def size(self, detail: bool = False) -> int | dict[str, int]:
+    def size(self, detail: bool = False, memory: bool = False) -> int | dict[str, int]:
         """Stored units: an edge 3 (action, psi, child link), a tuple k + 2.
 
-        The unit rule is docs/internals.md#size-units.
+        The unit rule is docs/internals.md#size-units. The total is kept by a counter that
+        every insertion and removal updates (O(1)); the detail is counted by walking the
+        tree.
 
         Parameters
         ----------
         detail : bool
             False: the total. True: ``{"edges": ..., "continuations": ...}`` (units).
+        memory : bool
+            With ``detail``: add ``"bytes"``, the deep bytes of the structure
+            (:func:`fest.structures.sequence.deep_sizeof`; docs/ambiguities.md#size-bytes).
         """
+        if not detail:
+            return self._units
+        parts = self._count()
+        del parts["total"]
+        return self._with_bytes(parts) if memory else parts
+
+    def _count(self) -> dict[str, int]:
+        """The units by part and in total, counted by walking the tree."""
         edges = continuations = 0
         for _, _, node in self._walk():
             edges += 3
             continuations += sum(len(s) + 2 for s in node.continuation)
-        if detail:
-            return {"edges": edges, "continuations": continuations}
-        return edges + continuations
+        return {"edges": edges, "continuations": continuations,
+                "total": edges + continuations}
 
     def to_networkx(self) -> nx.DiGraph:
         """The tree as a DiGraph: node 0 is the root; nodes carry ``continuation`` (a dict
@@ -423,3 +457,4 @@ def update_tree(structure: SequenceStructure, episode_history: History,
     if settings.decay_every == "episode":
         structure.update()
     return added
+

@@ -35,6 +35,7 @@ from fest.errors import (
 )
 from fest.settings import Settings
 from fest.structures.decay import DECAYS, Saved, restore
+from fest.structures.delta_starts import DeltaStarts, StartRecords
 from fest.structures.diff_graph import EMPTY, DifferenceGraph, Entry
 from fest.structures.factored_parts import (
     Continuation,
@@ -46,18 +47,20 @@ from fest.structures.factored_parts import (
     children_containing,
     conflation_counts,
     continuations,
-    entry_key,
     next_link,
 )
-from fest.structures.history import History, check_history, history_diff
+from fest.structures.history import History, check_history, history_diff, probable_source
 from fest.structures.initial_tree import InitialStateTree, Leaf, StoredValue
 from fest.structures.sequence import Node, SequenceBase
 
-__all__ = ["DECAYS", "MODES", "Continuation", "DiffNode", "FactoredCursor", "FactoredEST",
+__all__ = ["DECAYS", "MODES", "STARTS", "Continuation", "DiffNode", "FactoredCursor", "FactoredEST",
            "TreeNode", "conflation_share"]
 
 #: Linking modes of difference-graph entries.
 MODES = ("thesis", "exact")
+#: Stores of the initial states of the root children: the thesis' decision trees (Sec. 3.1),
+#: or delta-coded records (:mod:`fest.structures.delta_starts`, beyond the thesis).
+STARTS = ("tree", "delta")
 
 State = tuple[int, ...]
 Diff = tuple[tuple[int, int], ...]
@@ -86,12 +89,20 @@ class FactoredEST(SequenceBase):
         (tests/test_factored_est_lazy.py; docs/ambiguities.md).
     n_variables : int, optional
         The number of variables when ``variables`` are not given.
+    starts : {"tree", "delta"}
+        How the initial states of the root children are stored: "tree" (default), the
+        decision trees of Sec. 3.1; "delta" (beyond the thesis), as delta-coded records
+        shared by the root children, each a link to the record of the episode's previous
+        state plus that step's difference set (:mod:`fest.structures.delta_starts`), and
+        graph labels counted as one interned reference. The same answers (``actions_at``,
+        cursors, stored values) in fewer units when there are many variables
+        (docs/internals.md#delta-starts).
 
     Raises
     ------
     InvalidSettingsError
-        If ``settings`` is not a Settings, ``mode`` is not one of :data:`MODES` or
-        ``decay`` not one of :data:`DECAYS`.
+        If ``settings`` is not a Settings, ``mode`` is not one of :data:`MODES`,
+        ``decay`` not one of :data:`DECAYS` or ``starts`` not one of :data:`STARTS`.
     InvalidModelError
         If ``n_variables`` is not an integer >= 1 or not the number of ``variables``.
 
@@ -112,11 +123,14 @@ class FactoredEST(SequenceBase):
 
     def __init__(self, settings: Settings, mode: str = "thesis",
                  variables: Sequence[Any] | None = None, decay: str = "eager",
-                 n_variables: int | None = None) -> None:
+                 n_variables: int | None = None, starts: str = "tree") -> None:
         super().__init__(settings, decay)
         if mode not in MODES:
             raise InvalidSettingsError(f"mode must be one of {MODES}, got {mode!r}")
+        if starts not in STARTS:
+            raise InvalidSettingsError(f"starts must be one of {STARTS}, got {starts!r}")
         self.mode = mode
+        self.starts = starts
         self.variables = list(variables) if variables is not None else None
         if n_variables is not None:
             n_variables = check_int("n_variables", n_variables, minimum=1,
@@ -127,7 +141,13 @@ class FactoredEST(SequenceBase):
                                         f"variables {len(self.variables)}")
             n_variables = len(self.variables)
         self.n_variables = n_variables
+        self._sizes = None if self.variables is None else \
+            tuple(len(v.values) for v in self.variables)
         self.root: Node[TreeNode] = Node()
+        self._labels: dict[tuple[int, ...], tuple[int, ...]] = {}  # interned graph labels
+        self._records = StartRecords(self._labels) if starts == "delta" else None
+        # units of a graph node: (variable, value), or one reference to an interned label
+        self._node_units = 1 if starts == "delta" else 2
         if decay == "lazy":
             # link -> the entries linked to it, removed with it (Alg. 15's LS)
             self._dependents: dict[object, dict[Entry, None]] = {}
@@ -138,9 +158,12 @@ class FactoredEST(SequenceBase):
         if self.n_variables is not None and len(state) != self.n_variables:
             raise InvalidStateError(
                 f"state {state!r} has {len(state)} values, expected {self.n_variables}")
+        sizes = self._sizes
         for i, value in enumerate(state):
-            size = len(self.variables[i].values) if self.variables is not None else None
-            if not is_int(value) or value < 0 or (size is not None and value >= size):
+            size = sizes[i] if sizes is not None else None
+            # the exact-class test spares the common case the slower abstract-type check
+            if (value.__class__ is not int and not is_int(value)) or value < 0 \
+                    or (size is not None and value >= size):
                 expected = f"an index in [0, {size})" if size is not None else "an index >= 0"
                 raise InvalidStateError(
                     f"state {state!r}: value {value!r} of variable {i} is not {expected}")
@@ -170,57 +193,126 @@ class FactoredEST(SequenceBase):
         """
         if len(check_history(history)) == 0:
             return
+        source = probable_source(history)
+        if source is not None:  # a probable history: its episode's work, done once
+            probable, k = source
+            probable.checked(self, self._check_new_state)
+            episode = probable.episode
+            self._add_path(episode.states, episode.actions, probable.diffs(), probable.returns,
+                           probable.paths[k])
+            return
         for state in history.states:
-            self._check_state(state)
+            self._check_new_state(state)
+        diffs = [S for _, S, _ in history_diff(history).steps]  # line 2
+        self._add_path(history.states, history.actions, diffs,
+                       history.returns(self.settings.gamma), range(len(history)))  # lines 3-6
+
+    def _check_new_state(self, state: State) -> None:
+        """Check a state to be added; the first one fixes the number of variables."""
+        self._check_state(state)
         if self.n_variables is None:
-            self.n_variables = len(history.states[0])
+            self.n_variables = len(state)
+
+    def _add_path(self, S: Sequence[State], A: Sequence[int], D: Sequence[Diff],
+                  G: Sequence[float], path: Sequence[int]) -> None:
+        """Alg. 12 lines 7-37 for the steps at positions ``path`` of checked states.
+
+        Step ``j`` takes ``A[p]`` in ``S[p]`` with return ``G[p]`` (``p = path[j]``); the
+        difference set into its state is ``D[path[j - 1]]``.
+        """
         alpha = self.settings.alpha
-        h = history_diff(history)  # line 2
-        R = history.returns(self.settings.gamma)  # lines 3-6
-        a1 = history.actions[0]
+        first = path[0]
+        a1 = A[first]
         edge = self.root.children.get(a1)
         if edge is not None:  # lines 8-15
             edge.psi += 1.0
         else:  # lines 16-20
             edge = self._link(self.root, a1, self._new_tree())
-        leaf = edge.child.content.insert(h.initial, R[0], alpha, check=False)
-        current, link = edge.child, leaf  # lines 21-22
-        for i in range(1, len(history)):  # line 23 (0-based: states s_2 .. s_{t-1})
-            a_i, S = history.actions[i], h.steps[i - 1][1]
+            self._units += 3
+        tree = edge.child.content
+        n_before = len(tree)
+        if self._records is None:
+            units = tree.n_edges + n_before
+            leaf = tree.insert(S[first], G[first], alpha, check=False)
+            if len(tree) != n_before:
+                self._units += 2 * (tree.n_edges + len(tree) - units)
+        else:  # the start state as a delta from the episode's previous state
+            after = (S[first - 1], D[first - 1]) if first > 0 else None
+            leaf = tree.insert(S[first], G[first], alpha, after=after)
+            self._units += 3 * (len(tree) - n_before)
+        current, link, before = edge.child, leaf, first  # lines 21-22
+        # entry_key and next_link of the mode, inlined: this loop runs once per stored step
+        exact, lazy = self.mode == "exact", self.decay == "lazy"
+        node_units = self._node_units
+        for p in path[1:]:  # line 23 (the states s_2 .. s_{t-1})
+            a_i, diff = A[p], D[before]
             edge = current.children.get(a_i)
             if edge is not None:  # line 24
                 edge.psi += 1.0  # line 25
             else:  # lines 32-36
                 edge = self._link(current, a_i, self._new_graph())
+                self._units += 3
             graph = edge.child.content
-            key = entry_key(self.mode, S)
-            entry = graph.find(S, link, key, check=False)  # S: built by history_diff
-            if entry is not None:  # lines 26-28
-                entry.visit(R[i], alpha)
+            key = diff if exact else None
+            entry = graph.find(diff, link, key, check=False)  # diff: built by state_diff
+            if entry is not None:  # lines 26-28 (StoredValue.visit)
+                entry.xi += 1.0
+                entry.R += alpha * (G[p] - entry.R)
             else:  # line 30 with R[i]
-                entry, created = graph.add(S, link, R[i], key, check=False)
+                units = (node_units * len(graph.nodes) + graph.n_links + 3 * graph.n_entries
+                         + graph.n_diff_refs)
+                entry, created = graph.add(diff, link, G[p], key, check=False)
+                self._units += (node_units * len(graph.nodes) + graph.n_links
+                                + 3 * graph.n_entries + graph.n_diff_refs - units)
                 if not created:  # the last node already held this link: one entry per link
-                    entry.visit(R[i], alpha)
-                elif self.decay == "lazy":
-                    entry.label = S[-1] if S else EMPTY
+                    entry.visit(G[p], alpha)
+                elif lazy:
+                    entry.label = diff[-1] if diff else EMPTY
                     self._dependents.setdefault(link, {})[entry] = None
-            current, link = edge.child, next_link(self.mode, link, entry)  # line 37
+            current, before = edge.child, p  # line 37
+            if exact:
+                link = entry
+
+    def _graph_units(self, graph: DifferenceGraph) -> int:
+        """Units of a graph's own items (its counters: O(1))."""
+        return (self._node_units * len(graph) + graph.n_links + 3 * graph.n_entries
+                + graph.n_diff_refs)
+
+    def _content_units(self, node: TreeNode | DiffNode) -> int:
+        """Units of what a node stores besides its edge: tree edges and leaves (with their
+        record links under delta-coded starts), or a graph."""
+        if isinstance(node, TreeNode):
+            leaf_units = 2 if self._records is None else 3
+            return 2 * node.content.n_edges + leaf_units * len(node.content)
+        return self._graph_units(node.content)
+
+    def _shared_units(self) -> int:
+        """Units shared by the whole structure: the records and interned labels of
+        delta-coded starts (O(1)); none for decision trees."""
+        if self._records is None:
+            return 0
+        return self._records.n_units + 2 * len(self._labels)
 
     def _new_tree(self) -> TreeNode:
-        """A node holding an empty decision tree (its leaves decay lazily if the xi do)."""
+        """A node holding an empty store of initial states (a decision tree, or delta-coded
+        records); its leaves decay lazily if the xi do."""
         n = self.n_variables
         assert n is not None, "fixed by the first history"
-        if self.decay == "eager":
-            return TreeNode(InitialStateTree(n))
-        node = TreeNode(InitialStateTree(n, lambda state, R: LazyLeaf(state, R, self._xi, node)))
+        new_leaf: Any = Leaf
+        if self.decay == "lazy":
+            def new_leaf(state: State, R: float) -> Leaf:
+                return LazyLeaf(state, R, self._xi, node)
+        store = InitialStateTree(n, new_leaf) if self._records is None else \
+            DeltaStarts(n, self._records, new_leaf)
+        node = TreeNode(store)
         return node
 
     def _new_graph(self) -> DiffNode:
         """A node holding an empty difference graph (its entries decay lazily if xi do)."""
         if self.decay == "eager":
-            return DiffNode(DifferenceGraph())
+            return DiffNode(DifferenceGraph(labels=self._labels))
         node = DiffNode(DifferenceGraph(
-            lambda link, R, key: LazyEntry(link, R, key, self._xi, node)))
+            lambda link, R, key: LazyEntry(link, R, key, self._xi, node), self._labels))
         return node
 
     # -- Alg. 15 ------------------------------------------------------------------------
@@ -250,12 +342,21 @@ class FactoredEST(SequenceBase):
                 edge.psi *= s.psi_decay  # line 4
                 if edge.psi < s.psi_threshold:  # lines 5-6
                     del node.children[action]
+                    self._drop_starts(edge.child)
                     continue
                 child_LS = self._update_content(edge.child, LS)  # line 8
                 if edge.child.is_empty():  # lines 9-10
                     del node.children[action]
                     continue
                 stack.append((edge.child, child_LS))
+        # eager decay visits everything anyway
+        self._units = self._count()["total"] - self._shared_units()
+
+    def _drop_starts(self, node: TreeNode | DiffNode) -> None:
+        """Release the records of a removed root child's leaves (delta-coded starts)."""
+        if self._records is not None and isinstance(node, TreeNode):
+            for leaf in node.content.leaves():
+                node.content.prune(leaf)
 
     def _update_content(self, node: TreeNode | DiffNode,
                         LS: frozenset[object]) -> frozenset[object]:
@@ -293,11 +394,13 @@ class FactoredEST(SequenceBase):
             node = item.node
             if node.removed or not self._holds(node, item):
                 continue  # removed already (with its subtree, or as a dependant)
+            units = self._content_units(node)
             if isinstance(node, TreeNode):
                 node.content.prune(item)
             else:
                 node.content.remove(item.label, item)
                 self._dependents.get(item.link, {}).pop(item, None)
+            self._units += self._content_units(node) - units
             self._xi.forget(item)
             changed[id(node)] = node
             expired.extend(self._dependents.pop(item, {}))
@@ -305,7 +408,9 @@ class FactoredEST(SequenceBase):
             if node.removed:
                 continue
             if isinstance(node, DiffNode):
+                units = self._graph_units(node.content)
                 node.content.prune_nodes()
+                self._units += self._graph_units(node.content) - units
             if node.is_empty():
                 self._remove(node.up, self._forget)
 
@@ -319,10 +424,12 @@ class FactoredEST(SequenceBase):
 
     def _forget(self, node: TreeNode | DiffNode) -> None:
         """Take the items of a removed node out of the queue and out of ``_dependents``."""
+        self._units -= self._content_units(node)
         if isinstance(node, TreeNode):
             for leaf in node.content.leaves():
                 self._xi.forget(leaf)
                 self._dependents.pop(leaf, None)
+            self._drop_starts(node)
             return
         for _, entry in node.content.entries():
             self._xi.forget(entry)
@@ -362,12 +469,15 @@ class FactoredEST(SequenceBase):
         """
         node = self._new_graph()
         node.content.restore_nodes(links)
-        return self._restore_edge(parent, action, psi, node)
+        self._restore_edge(parent, action, psi, node)
+        self._units += self._graph_units(node.content)
+        return node
 
     def _restore_edge(self, parent: Node[Any], action: int, psi: Saved, child: Any) -> Any:
         if action in parent.children:
             raise InvalidModelError(f"action {action} appears twice under one node")
         restore(self._link(parent, action, child), "psi", psi)
+        self._units += 3
         return child
 
     def restore_leaf(self, node: TreeNode, state: Sequence[int], R: float,
@@ -384,7 +494,9 @@ class FactoredEST(SequenceBase):
         state = self._check_state(state)
         if node.content.lookup(state, check=False) is not None:
             raise InvalidModelError(f"leaf {state} appears twice")
+        units = self._content_units(node)
         leaf = node.content.insert(state, float(R), self.settings.alpha, check=False)
+        self._units += self._content_units(node) - units
         restore(leaf, "xi", xi)
         return leaf
 
@@ -415,6 +527,7 @@ class FactoredEST(SequenceBase):
             raise InvalidModelError(f"an entry with diff {diff!r} is wrong for mode "
                                     f"{self.mode!r}")
         entry = node.content.restore_entry(label, link, float(R), diff)
+        self._units += 3 + max(len(diff or ()) - 1, 0)
         restore(entry, "xi", xi)
         if isinstance(entry, LazyEntry):  # the bookkeeping add_history does for a new entry
             entry.label = label
@@ -432,40 +545,60 @@ class FactoredEST(SequenceBase):
             stack.extend((edge.child, depth + 1)
                          for _, edge in sorted(node.children.items(), reverse=True))
 
-    def size(self, detail: bool = False) -> int | dict[str, int]:
+    def size(self, detail: bool = False, memory: bool = False) -> int | dict[str, int]:
         """Stored items by the unit rule (docs/internals.md#size-units).
 
         An F-EST edge 3 (action, psi, child link); a decision-tree edge 2 (value,
         link); a leaf 2 (xi, R); a graph node 2 (variable, value; also the EMPTY
         node); a link between graph nodes 1; an entry 3 (link, R, xi). Mode "exact"
         adds ``|S| - 1`` references per entry whose key S has two or more variables
-        (``entry_diffs``; the last label is the node the entry sits in).
+        (``entry_diffs``; the last label is the node the entry sits in). The total is a
+        counter kept by every insertion and removal (O(1)); the parts are counted by
+        walking the structure. With ``starts="delta"`` a graph node is 1 (a reference to
+        an interned label), a leaf adds 1 (its record link: ``start_links``), and the
+        parts ``start_records`` (a keyframe its k values, a delta record 1 + 1 per changed
+        variable) and ``labels`` (2 per interned label) are added
+        (docs/internals.md#delta-starts).
 
         Parameters
         ----------
         detail : bool
             Return the parts instead of the total.
+        memory : bool
+            With ``detail``: add ``"bytes"``, the deep bytes of the structure
+            (:func:`fest.structures.sequence.deep_sizeof`; docs/ambiguities.md#size-bytes).
 
         Returns
         -------
         int or dict of str to int
         """
+        if not detail:
+            return self._units + self._shared_units()
+        parts = self._count()
+        del parts["total"]
+        return self._with_bytes(parts) if memory else parts
+
+    def _count(self) -> dict[str, int]:
+        """The units by part and in total, counted item by item (no counter is read)."""
         parts = dict.fromkeys(("edges", "tree_edges", "leaves", "graph_nodes", "graph_links",
                                "entries", "entry_diffs"), 0)
         for node, _ in self._nodes():
             parts["edges"] += 3
             if isinstance(node, TreeNode):
-                parts["tree_edges"] += 2 * node.content.n_edges
-                parts["leaves"] += 2 * len(node.content)
+                parts["tree_edges"] += 2 * node.content.count_edges()
+                parts["leaves"] += 2 * sum(1 for _ in node.content.leaves())
                 continue
             graph = node.content
-            parts["graph_nodes"] += 2 * len(graph)
-            parts["graph_links"] += graph.n_links
-            parts["entries"] += 3 * graph.n_entries
-            if self.mode == "exact":
-                parts["entry_diffs"] += sum(max(len(e.diff or ()) - 1, 0)
-                                            for _, e in graph.entries())
-        return parts if detail else sum(parts.values())
+            parts["graph_nodes"] += self._node_units * len(graph.nodes)
+            parts["graph_links"] += sum(len(n.out) for n in graph.nodes.values())
+            for _, entry in graph.entries():
+                parts["entries"] += 3
+                parts["entry_diffs"] += max(len(entry.diff or ()) - 1, 0)
+        if self._records is not None:
+            parts["start_links"] = parts["leaves"] // 2
+            parts["start_records"] = self._records.units()
+            parts["labels"] = 2 * len(self._labels)
+        return {**parts, "total": sum(parts.values())}
 
     def actions_at(self, state: Sequence[int]) -> list[tuple[int, float]]:
         """Root choices whose decision tree contains ``state`` (Alg. 14 lines 6-12).

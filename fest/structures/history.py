@@ -9,7 +9,8 @@ r_{i+2} for 1-based positions), so ``len(states) == len(actions) + 1``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import Any
 
 from fest.checks import check_real, is_int
@@ -18,10 +19,13 @@ from fest.errors import InvalidHistoryError
 __all__ = [
     "FactoredHistory",
     "History",
+    "ProbableHistories",
     "apply_diff",
     "check_history",
     "history_diff",
     "probable_histories",
+    "probable_paths",
+    "probable_source",
     "state_diff",
 ]
 
@@ -31,12 +35,16 @@ Diff = tuple[tuple[int, int], ...]
 
 def _as_index(value: Any, what: str) -> int:
     """``value`` as a non-negative int (numpy integers accepted), else InvalidHistoryError."""
+    if value.__class__ is int and value >= 0:  # the common case, without abstract types
+        return value
     if not is_int(value) or value < 0:
         raise InvalidHistoryError(f"{what} must be a non-negative integer, got {value!r}")
     return int(value)
 
 
 def _as_reward(value: Any, what: str) -> float:
+    if value.__class__ is float and math.isfinite(value):  # the common case
+        return value
     if isinstance(value, (bool, str, bytes)) or not hasattr(value, "__float__"):
         raise InvalidHistoryError(f"{what} must be a finite number, got {value!r}")
     reward = float(value)
@@ -48,7 +56,9 @@ def _as_reward(value: Any, what: str) -> float:
 def _as_state(value: Any, what: str, width: int | None) -> State:
     if isinstance(value, (str, bytes)) or not hasattr(value, "__iter__"):
         raise InvalidHistoryError(f"{what} must be a tuple of value indices, got {value!r}")
-    state = tuple(_as_index(v, f"{what} value") for v in value)
+    state = value if value.__class__ is tuple and all(
+        v.__class__ is int and v >= 0 for v in value) else \
+        tuple(_as_index(v, f"{what} value") for v in value)
     if not state:
         raise InvalidHistoryError(f"{what} must have at least one variable, got {value!r}")
     if width is not None and len(state) != width:
@@ -283,6 +293,150 @@ def apply_diff(factored: FactoredHistory) -> History:
     return History(states, actions, rewards)
 
 
+@dataclass(frozen=True)
+class ProbableHistories:
+    """The result of Alg. 11 as positions of one episode, with each position's return.
+
+    Alg. 11 builds every probable history from suffixes it shares with others (line 6
+    copies the best path of ``s_{i+1}``), so a position of the episode sits in many of
+    them with the same successor, the same difference set and the same discounted
+    return. This form keeps each of those once. The histories it makes (:meth:`history`)
+    remember it (:func:`probable_source`), so that a structure adding them reads each
+    position's state check, difference set and return from here, computed once per
+    episode, with the numbers of adding the same histories built afresh.
+
+    Attributes
+    ----------
+    episode : History
+        The episode (checked).
+    paths : list of list of int
+        Per probable history, in the order of :func:`probable_histories`, the episode
+        positions of its steps: step ``j`` takes ``episode.actions[p]`` in
+        ``episode.states[p]`` for ``p = paths[k][j]``, and reaches ``episode.states[p + 1]``
+        (the state of the next position); the last step reaches the final state.
+    returns : list of float
+        ``returns[p]``: the discounted return from position ``p`` along its path
+        (``rewards[p] + gamma * returns[next position]``, 0.0 after the last step, as
+        :meth:`History.returns` computes it); NaN at positions on no path, and
+        ``returns[len(episode)] == 0.0`` at the final state.
+    """
+
+    episode: History
+    paths: list[list[int]]
+    returns: list[float]
+    #: What the structures compute once per episode (:meth:`diffs`, :meth:`checked`).
+    _cache: dict[object, Any] = field(default_factory=dict, compare=False, repr=False)
+
+    def __len__(self) -> int:
+        return len(self.paths)
+
+    def history(self, k: int) -> History:
+        """The ``k``-th probable history as a :class:`History` that remembers this source."""
+        S, A, r = self.episode.states, self.episode.actions, self.episode.rewards
+        path = self.paths[k]
+        history = History._trusted([S[p] for p in path] + [S[-1]], [A[p] for p in path],
+                                   [r[p] for p in path])  # parts of a checked one
+        object.__setattr__(history, "_source", (self, k))
+        return history
+
+    def histories(self) -> list[History]:
+        """Every probable history, in order (what :func:`probable_histories` returns)."""
+        return [self.history(k) for k in range(len(self.paths))]
+
+    def diffs(self) -> list[Diff]:
+        """The difference set of each step of the episode (Alg. 8), computed once.
+
+        ``diffs()[p]`` is :func:`state_diff` of ``states[p]`` and ``states[p + 1]``, the diff
+        of every probable history's step at position ``p``.
+        """
+        diffs = self._cache.get("diffs")
+        if diffs is None:
+            S = self.episode.states
+            diffs = self._cache["diffs"] = [state_diff(S[p], S[p + 1])
+                                            for p in range(len(S) - 1)]
+        return diffs
+
+    def checked(self, by: object, check: Callable[[State], object]) -> None:
+        """Run ``check`` on each distinct state of the episode, once per checker ``by``."""
+        done = self._cache.setdefault("checked", {})
+        if id(by) not in done:
+            for state in dict.fromkeys(self.episode.states):
+                check(state)
+            done[id(by)] = by  # kept, so that the id is not reused while this lives
+
+
+def probable_source(history: History) -> tuple[ProbableHistories, int] | None:
+    """The :class:`ProbableHistories` and index ``history`` was made from, or None.
+
+    Examples
+    --------
+    >>> h = History([(0,), (1,)], [0], [1.0])
+    >>> probable_source(h) is None, probable_source(probable_histories(h, 0.9)[0])[1]
+    (True, 0)
+    """
+    return getattr(history, "_source", None)
+
+
+def probable_paths(history: History, gamma: float) -> ProbableHistories:
+    """GENERATE-PROBABLE-HISTORIES (Alg. 11) as shared positions: :class:`ProbableHistories`.
+
+    The same histories as :func:`probable_histories` (which is
+    ``probable_paths(history, gamma).histories()``), each kept as the list of its episode
+    positions, and each position's return computed once.
+
+    Parameters
+    ----------
+    history : History
+        An episode, normally ending in a terminal state.
+    gamma : float
+        Discount factor for the returns that are compared.
+
+    Returns
+    -------
+    ProbableHistories
+
+    Raises
+    ------
+    InvalidHistoryError
+        If ``history`` is not a History.
+
+    Examples
+    --------
+    >>> h = History([(0,), (1,), (0,), (2,)], [0, 1, 2], [-1.0, -1.0, 0.0])
+    >>> p = probable_paths(h, 0.9)
+    >>> p.paths, p.returns[1:]
+    ([[2], [1, 2]], [-1.0, 0.0, 0.0])
+    """
+    check_history(history)  # its parts are reused unchecked
+    check_real("gamma", gamma, low=0.0, high=1.0)
+    n = len(history)
+    S, r = history.states, history.rewards
+    returns = [math.nan] * n + [0.0]
+    if n == 0:
+        return ProbableHistories(history, [], returns)
+    # best[s]: the position that starts the best path of s; then[i]: the position after i on
+    # the path through i, fixed when i's path is set (Alg. 11 line 6 copies the path of
+    # s_{i+1} as it is then), n after the last step; R[s]: the return of best[s].
+    then = [n] * n
+    best: dict[State, int] = {S[n - 1]: n - 1}  # line 2
+    returns[n - 1] = r[n - 1] + gamma * 0.0  # line 3, as History.returns computes it
+    R: dict[State, float] = {S[n - 1]: returns[n - 1]}
+    for i in range(n - 2, -1, -1):  # line 4
+        candidate = r[i] + gamma * R[S[i + 1]]
+        if S[i] not in R or candidate > R[S[i]]:  # line 5
+            then[i] = best[S[i + 1]]  # line 6
+            best[S[i]] = i
+            R[S[i]] = returns[i] = candidate  # line 7
+    paths = []
+    for s in dict.fromkeys(S[:n]):  # by first occurrence
+        path, p = [], best[s]
+        while p < n:
+            path.append(p)
+            p = then[p]
+        paths.append(path)
+    return ProbableHistories(history, paths, returns)
+
+
 def probable_histories(history: History, gamma: float) -> list[History]:
     """GENERATE-PROBABLE-HISTORIES (Alg. 11): per state, its best path to the final state.
 
@@ -307,7 +461,8 @@ def probable_histories(history: History, gamma: float) -> list[History]:
         in the history** (so the history of ``s_1`` comes first). The thesis returns a map
         and leaves the insertion order open (docs/ambiguities.md#alg11-order); with
         per-history decay the order changes the stored numbers. Empty for a history
-        without steps.
+        without steps. :func:`probable_paths` gives the same histories as positions of
+        the episode.
 
     Raises
     ------
@@ -327,31 +482,4 @@ def probable_histories(history: History, gamma: float) -> list[History]:
     >>> [(p.states, p.actions) for p in probable_histories(h, 0.9)]
     [([(0,), (2,)], [2]), ([(1,), (0,), (2,)], [1, 2])]
     """
-    check_history(history)  # its parts are reused unchecked below
-    check_real("gamma", gamma, low=0.0, high=1.0)
-    n = len(history)
-    if n == 0:
-        return []
-    S, A, r = history.states, history.actions, history.rewards
-    # best[s] is a linked path (position, tail) whose tail is the best path of s_{i+1} *as it
-    # was* when s_i's best was set (Alg. 11 line 6 copies the path); R[s] is its return.
-    best: dict[State, tuple[int, object]] = {S[n - 1]: (n - 1, None)}  # line 2
-    R: dict[State, float] = {S[n - 1]: r[n - 1]}  # line 3
-    for i in range(n - 2, -1, -1):  # line 4
-        candidate = r[i] + gamma * R[S[i + 1]]
-        if S[i] not in R or candidate > R[S[i]]:  # line 5
-            best[S[i]] = (i, best[S[i + 1]])  # line 6
-            R[S[i]] = candidate  # line 7
-    first_seen = dict.fromkeys(S[:n])
-    result = []
-    for s in first_seen:
-        states, actions, rewards = [], [], []
-        node: Any = best[s]
-        while node is not None:
-            i, node = node
-            states.append(S[i])
-            actions.append(A[i])
-            rewards.append(r[i])
-        states.append(S[n])
-        result.append(History._trusted(states, actions, rewards))  # parts of a checked one
-    return result
+    return probable_paths(history, gamma).histories()

@@ -20,7 +20,7 @@ from fest.checks import check_int, is_int
 from fest.errors import InvalidStateError
 from fest.structures.decay import check_decay
 
-__all__ = ["InitialStateTree", "Leaf", "StoredValue", "value_label"]
+__all__ = ["InitialStateTree", "Leaf", "StartStore", "StoredValue", "value_label"]
 
 State = tuple[int, ...]
 
@@ -84,7 +84,101 @@ class Leaf(StoredValue):
         return f"Leaf(state={self.state}, R={self.R:g}, xi={self.xi:g})"
 
 
-class InitialStateTree:
+class StartStore:
+    """What a store of initial states offers besides its storage: drawing and decay.
+
+    :class:`InitialStateTree` (the thesis, Sec. 3.1) and
+    :class:`fest.structures.delta_starts.DeltaStarts` (delta-coded states) store the same
+    leaves; both read as the same tree of value-index prefixes, built from the leaves' states.
+    A store has ``n_variables``, :meth:`leaves` in state order and :meth:`prune`.
+    """
+
+    __slots__ = ()
+    n_variables: int
+
+    def leaves(self) -> Iterator[Leaf]:
+        raise NotImplementedError
+
+    def prune(self, leaf: Leaf) -> None:
+        raise NotImplementedError
+
+    def to_networkx(self, variables: Sequence[Any] | None = None,
+                    names: Mapping[StoredValue, str] | None = None) -> nx.DiGraph:
+        """The tree as a DiGraph (for drawing): nodes are value-index prefixes, ``()`` the root.
+
+        Internal nodes have ``kind="dt"`` and ``variable`` (the name tested there); leaves
+        ``kind="leaf"``, ``state``, ``labels`` (name -> value label), ``R``, ``xi`` and
+        ``name`` (from ``names``, else ""); edges ``kind="value"`` and ``value`` (the label).
+
+        Parameters
+        ----------
+        variables : sequence of Variable, optional
+            Names and value labels (:func:`value_label`).
+        names : mapping of Leaf to str, optional
+            Names shown for leaves (e.g. ``node1``: the links of Figs. 3.5, 3.6).
+
+        Examples
+        --------
+        >>> t = InitialStateTree(2)
+        >>> _ = t.insert((0, 1), R=5.0, alpha=0.1)
+        >>> G = t.to_networkx()
+        >>> sorted(G.edges(data="value")), G.nodes[(0, 1)]["labels"]
+        ([((), (0,), 0), ((0,), (0, 1), 1)], {'x0': 0, 'x1': 1})
+        """
+        names = names or {}
+        G = nx.DiGraph()
+        G.add_node((), kind="dt", variable=value_label(variables, 0, 0)[0])
+        for leaf in self.leaves():
+            for d in range(self.n_variables):
+                prefix, child = leaf.state[:d], leaf.state[:d + 1]
+                if d + 1 < self.n_variables:
+                    G.add_node(child, kind="dt", variable=value_label(variables, d + 1, 0)[0])
+                else:
+                    G.add_node(child, kind="leaf", state=leaf.state,
+                               labels=dict(value_label(variables, i, v)
+                                           for i, v in enumerate(leaf.state)),
+                               R=leaf.R, xi=leaf.xi, name=names.get(leaf, ""))
+                G.add_edge(prefix, child, kind="value",
+                           value=value_label(variables, d, leaf.state[d])[1])
+        return G
+
+    def decay(self, xi_decay: float, threshold: float, *, check: bool = True) -> list[Leaf]:
+        """Decay every xi and delete the leaves that fall below ``threshold`` (Alg. 15 17-22).
+
+        This is the one place where a tree's xi values decay.
+
+        Parameters
+        ----------
+        xi_decay : float
+            Multiplier in (0, 1].
+        threshold : float
+            Leaves with ``xi < threshold`` after the decay are deleted.
+
+        Returns
+        -------
+        list of Leaf
+            LS: the deleted leaves, in state order; difference graphs drop the entries
+            linked to them (Alg. 10).
+
+        Raises
+        ------
+        InvalidSettingsError
+            If ``xi_decay`` is outside (0, 1] or ``threshold`` is negative (unless
+            ``check=False``).
+        """
+        if check:
+            check_decay(xi_decay, threshold, "xi_decay")
+        LS = []
+        for leaf in list(self.leaves()):
+            leaf.xi *= xi_decay
+            if leaf.xi < threshold:
+                LS.append(leaf)
+        for leaf in LS:
+            self.prune(leaf)
+        return LS
+
+
+class InitialStateTree(StartStore):
     """A decision tree of initial states (Sec. 3.1).
 
     Parameters
@@ -120,6 +214,8 @@ class InitialStateTree:
     >>> len(t), t.n_edges
     (0, 0)
     """
+
+    __slots__ = ("_n_edges", "_n_leaves", "_root", "n_variables", "new_leaf")
 
     def __init__(self, n_variables: int,
                  new_leaf: Callable[[State, float], Leaf] = Leaf) -> None:
@@ -226,6 +322,15 @@ class InitialStateTree:
             if path[depth] or depth == 0:
                 break
 
+    def count_edges(self) -> int:
+        """Number of tree edges counted edge by edge (:attr:`n_edges` is the counter)."""
+        count, stack = 0, [self._root]
+        while stack:
+            node = stack.pop()
+            count += len(node)
+            stack.extend(child for child in node.values() if isinstance(child, dict))
+        return count
+
     def leaves(self) -> Iterator[Leaf]:
         """The leaves, in order of their states (lexicographic value indices)."""
         stack: list[Any] = [self._root]
@@ -236,78 +341,3 @@ class InitialStateTree:
                 continue
             for value in sorted(node, reverse=True):
                 stack.append(node[value])
-
-    def to_networkx(self, variables: Sequence[Any] | None = None,
-                    names: Mapping[StoredValue, str] | None = None) -> nx.DiGraph:
-        """The tree as a DiGraph (for drawing): nodes are value-index prefixes, ``()`` the root.
-
-        Internal nodes have ``kind="dt"`` and ``variable`` (the name tested there); leaves
-        ``kind="leaf"``, ``state``, ``labels`` (name -> value label), ``R``, ``xi`` and
-        ``name`` (from ``names``, else ""); edges ``kind="value"`` and ``value`` (the label).
-
-        Parameters
-        ----------
-        variables : sequence of Variable, optional
-            Names and value labels (:func:`value_label`).
-        names : mapping of Leaf to str, optional
-            Names shown for leaves (e.g. ``node1``: the links of Figs. 3.5, 3.6).
-
-        Examples
-        --------
-        >>> t = InitialStateTree(2)
-        >>> _ = t.insert((0, 1), R=5.0, alpha=0.1)
-        >>> G = t.to_networkx()
-        >>> sorted(G.edges(data="value")), G.nodes[(0, 1)]["labels"]
-        ([((), (0,), 0), ((0,), (0, 1), 1)], {'x0': 0, 'x1': 1})
-        """
-        names = names or {}
-        G = nx.DiGraph()
-        G.add_node((), kind="dt", variable=value_label(variables, 0, 0)[0])
-        for leaf in self.leaves():
-            for d in range(self.n_variables):
-                prefix, child = leaf.state[:d], leaf.state[:d + 1]
-                if d + 1 < self.n_variables:
-                    G.add_node(child, kind="dt", variable=value_label(variables, d + 1, 0)[0])
-                else:
-                    G.add_node(child, kind="leaf", state=leaf.state,
-                               labels=dict(value_label(variables, i, v)
-                                           for i, v in enumerate(leaf.state)),
-                               R=leaf.R, xi=leaf.xi, name=names.get(leaf, ""))
-                G.add_edge(prefix, child, kind="value",
-                           value=value_label(variables, d, leaf.state[d])[1])
-        return G
-
-    def decay(self, xi_decay: float, threshold: float, *, check: bool = True) -> list[Leaf]:
-        """Decay every xi and delete the leaves that fall below ``threshold`` (Alg. 15 17-22).
-
-        This is the one place where a tree's xi values decay.
-
-        Parameters
-        ----------
-        xi_decay : float
-            Multiplier in (0, 1].
-        threshold : float
-            Leaves with ``xi < threshold`` after the decay are deleted.
-
-        Returns
-        -------
-        list of Leaf
-            LS: the deleted leaves, in state order; difference graphs drop the entries
-            linked to them (Alg. 10).
-
-        Raises
-        ------
-        InvalidSettingsError
-            If ``xi_decay`` is outside (0, 1] or ``threshold`` is negative (unless
-            ``check=False``).
-        """
-        if check:
-            check_decay(xi_decay, threshold, "xi_decay")
-        LS = []
-        for leaf in list(self.leaves()):
-            leaf.xi *= xi_decay
-            if leaf.xi < threshold:
-                LS.append(leaf)
-        for leaf in LS:
-            self.prune(leaf)
-        return LS

@@ -9,6 +9,7 @@ difference graph). :class:`Node` and :class:`Edge` are that common skeleton,
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Mapping
 from typing import Any, Generic, Protocol, TypeVar
 
@@ -17,7 +18,7 @@ from fest.settings import Settings, check_settings
 from fest.structures.decay import DECAYS, DecayedValue, LazyDecay, RawSlots
 from fest.structures.history import History
 
-__all__ = ["Edge", "LazyEdge", "Node", "SequenceBase", "SequenceStructure"]
+__all__ = ["Edge", "LazyEdge", "Node", "SequenceBase", "SequenceStructure", "deep_sizeof"]
 
 State = tuple[int, ...]
 C = TypeVar("C", bound="Node[Any]")
@@ -98,6 +99,7 @@ class SequenceBase:
             raise InvalidSettingsError(f"decay must be one of {DECAYS}, got {decay!r}")
         self.settings = check_settings(settings)
         self.decay = decay
+        self._units = 0  # size() by the unit rule, kept up to date by every change
         if decay == "lazy":
             self._psi = LazyDecay(settings.psi_decay, settings.psi_threshold)
             self._xi = LazyDecay(settings.xi_decay, settings.xi_threshold)
@@ -148,6 +150,53 @@ class SequenceBase:
         while stack:
             e = stack.pop()
             self._psi.forget(e)
+            self._units -= 3
             e.parent = None  # marks the edge, and so its node, as removed
             forget(e.child)
             stack.extend(e.child.children.values())
+
+    def _with_bytes(self, parts: dict[str, int]) -> dict[str, int]:
+        """``parts`` with ``"bytes"``: the deep bytes of the structure (:func:`deep_sizeof`).
+
+        The settings are shared descriptions, not stored items, and are not counted.
+        """
+        return {**parts, "bytes": deep_sizeof(self, skip=(Settings,))}
+
+
+def deep_sizeof(obj: object, skip: tuple[type, ...] = ()) -> int:
+    """Bytes of ``obj`` and of everything it references, each object counted once.
+
+    Follows containers (dict keys and values, list, tuple, set, frozenset), instance
+    ``__dict__`` and ``__slots__``. Classes, modules, functions and instances of ``skip``
+    (shared descriptions such as Settings or Variables) are not counted.
+
+    Examples
+    --------
+    >>> import sys
+    >>> inner = (1.5, 2.5)
+    >>> deep_sizeof([inner, inner]) == (sys.getsizeof([inner, inner]) + sys.getsizeof(inner)
+    ...                                 + 2 * sys.getsizeof(1.5))
+    True
+    """
+    ignored = (type, type(sys), type(deep_sizeof), type(len), *skip)
+    seen: set[int] = set()
+    stack = [obj]
+    total = 0
+    while stack:
+        o = stack.pop()
+        if id(o) in seen or isinstance(o, ignored):
+            continue
+        seen.add(id(o))
+        total += sys.getsizeof(o)
+        if isinstance(o, dict):
+            stack.extend(o.keys())
+            stack.extend(o.values())
+        elif isinstance(o, (list, tuple, set, frozenset)):
+            stack.extend(o)
+        if hasattr(o, "__dict__"):
+            stack.append(vars(o))
+        for klass in type(o).__mro__:
+            for slot in getattr(klass, "__slots__", ()):
+                if hasattr(o, slot):
+                    stack.append(getattr(o, slot))
+    return total
