@@ -83,7 +83,8 @@ def test_student_copy_replaces_each_solution_by_a_stub(path: Path, student_dir: 
     assert len(student.cells) == len(teacher.cells)
     with_solution = [i for i, c in enumerate(teacher.cells) if BEGIN in c.source]
     assert with_solution
-    assert set(with_solution) <= set(classroom.exercise_cells(teacher))
+    checks = set(classroom.exercise_cells(teacher))
+    assert all(i in checks or i + 1 in checks for i in with_solution)  # the check follows
     for i in with_solution:
         source = student.cells[i].source
         assert source.count(classroom.STUB) == teacher.cells[i].source.count(BEGIN)

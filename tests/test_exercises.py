@@ -72,17 +72,6 @@ def test_policy_value(mdp):
     assert not ex.check_policy_value(mdp, policy, [v0, v1])
 
 
-def test_state_count():
-    import fest
-
-    env = fest.make("taxi")
-    assert ex.check_state_count(env, len(env.valid_states()))
-    product = 4 * 5 * 5 * 5
-    verdict = ex.check_state_count(env, product)
-    assert not verdict and "product" in verdict.hint
-    assert not ex.check_state_count(env, 3.5)
-
-
 def test_optimal_start_value():
     import fest
     from fest.models.dp import value_iteration
@@ -95,14 +84,3 @@ def test_optimal_start_value():
     assert not ex.check_optimal_start_value(env, first)
     assert not ex.check_optimal_start_value(env, "high")
 
-
-def test_parents():
-    import fest
-
-    coffee = fest.make("coffee").fmdp
-    assert ex.check_parents(coffee, "DeliverCoffee", "HOC", ["L", "HRC", "HOC"])
-    wrong = ex.check_parents(coffee, "DeliverCoffee", "HOC", {"HOC"})
-    assert not wrong and "CPT tree" in wrong.hint
-    persists = ex.check_parents(coffee, "DeliverCoffee", "U", set())
-    assert not persists and "itself" in persists.hint
-    assert ex.check_parents(coffee, "DeliverCoffee", "U", {"U"})

@@ -1,10 +1,8 @@
 """The Factored-EST exercise checks (notebooks 05-07): a right answer passes, a wrong one
 fails with the hint for that mistake. References are worked by hand here."""
 
-import pytest
 
 import fest
-from fest.errors import InvalidSettingsError
 from fest.settings import Settings
 from fest.structures.factored_est import FactoredEST
 from fest.structures.history import History, history_diff
@@ -54,18 +52,6 @@ def test_tree_edges():
     flat = ex.check_tree_edges(states, 9)
     assert not flat and "shared prefix" in flat.hint
     assert not ex.check_tree_edges(states, 6)
-
-
-def test_decays_until_pruned():
-    # 0.99 ** n < 0.01 first at n = 459 (log 0.01 / log 0.99 = 458.2):
-    # docs/ambiguities.md#decay-frequency
-    assert ex.check_decays_until_pruned(0.99, 0.01, 459)
-    off = ex.check_decays_until_pruned(0.99, 0.01, 458)
-    assert not off and "off by one" in off.hint
-    assert not ex.check_decays_until_pruned(0.99, 0.01, 100)
-    assert ex.check_decays_until_pruned(0.95, 0.01, 90)  # psi: 0.95 ** 90 = 0.0099
-    with pytest.raises(InvalidSettingsError, match="xi_decay"):
-        ex.check_decays_until_pruned(1.0, 0.01, 3)
 
 
 def test_fest_size():

@@ -13,17 +13,6 @@ STEPS = [Transition((0, 0, 0), 0, 0.0, (0, 1, 0), False),
          Transition((1, 2, 0), 0, 0.0, (1, 0, 0), True)]
 
 
-def test_variable_order():
-    assert ex.check_variable_order(STEPS, XS, ["b", "a", "c"])
-    reverse = ex.check_variable_order(STEPS, XS, ["c", "a", "b"])
-    assert not reverse and "decreasing" in reverse.hint
-    missing = ex.check_variable_order(STEPS, XS, ["b", "a"])
-    assert not missing and "every variable once" in missing.hint
-    assert not ex.check_variable_order(STEPS, XS, ["a", "b", "c"])
-    assert not ex.check_variable_order(STEPS, XS, "bac")
-    assert not ex.check_variable_order(STEPS, XS, 3)
-
-
 def test_level1_exits_thesis_instance_and_another():
     # loc = row * 5 + col, row 0 at the top: B = (4, 1) -> 23, Y = (1, 1) -> 20,
     # R = (1, 5) -> 0, G = (5, 5) -> 4
@@ -44,15 +33,3 @@ def test_level1_exits_thesis_instance_and_another():
     assert not ex.check_level1_exits(thesis, "xy", {(23, "pickup")})
     assert not ex.check_level1_exits(thesis, "loc", 23)
 
-
-def test_first_optimal_episode():
-    steps = [300, 40, 15, 20, 14]
-    assert ex.check_first_optimal_episode(steps, 15, 3)
-    zero_based = ex.check_first_optimal_episode(steps, 15, 2)
-    assert not zero_based and "from 1" in zero_based.hint
-    later = ex.check_first_optimal_episode(steps, 15, 5)
-    assert not later and "earlier" in later.hint
-    assert not ex.check_first_optimal_episode(steps, 15, None)
-    assert not ex.check_first_optimal_episode(steps, 15, 3.0)
-    assert ex.check_first_optimal_episode([30, 20], 15, None)
-    assert not ex.check_first_optimal_episode([30, 20], 15, 2)

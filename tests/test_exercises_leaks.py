@@ -62,10 +62,6 @@ CASES = {
                             f"{V_PI[0]:.4f}", "expected 3 values"),
     "policy value, all zeros": (lambda: ex.check_policy_value(MDP3, POLICY, np.zeros(3)),
                                 f"{V_PI[0]:.4f}", "solve it"),
-    "state count, product": (lambda: ex.check_state_count(fest.make("taxi"), 500),
-                             "101", "product"),
-    "state count, other": (lambda: ex.check_state_count(fest.make("taxi"), 100), "101",
-                           "count env.valid_states()"),
     "Q update, target": (lambda: ex.check_q_update(1.0, 2.0, [3.0, 5.0], 0.1, 0.9, 6.5),
                          "1.55", "step alpha"),
     "Q update, mean": (lambda: ex.check_q_update(1.0, 2.0, [3.0, 5.0], 0.1, 0.9, 1.46),
@@ -74,10 +70,6 @@ CASES = {
         [0.0, 1.0], 0.5, [1 / (1 + np.e), np.e / (1 + np.e)]), "0.1192", "temperature"),
     "Boltzmann, unnormalised": (lambda: ex.check_boltzmann_probabilities(
         [0.0, 1.0], 0.5, [1.0, np.e ** 2]), "0.1192", "add up to 1"),
-    "probable histories, first visit": (lambda: ex.check_probable_histories(
-        TINY, 0.9, {(0,): [0, 1, 2, 3], (1,): [3], (2,): [2, 3]}), "[0, 3]", "first visit"),
-    "probable histories, missing": (lambda: ex.check_probable_histories(
-        TINY, 0.9, {(0,): [0, 3]}), "(2,)", "one entry per distinct state"),
     "stored return, mean": (lambda: ex.check_est_stored_return(
         [History([(0,), (1,)], [1], [2.0]), History([(0,), (1,)], [1], [6.0])],
         Settings(alpha=0.25), (1,), (0,), 4.0), "3", "not the mean"),
@@ -109,10 +101,6 @@ CASES = {
     "F-EST size, other": (lambda: ex.check_fest_size(
         History([(2, 2, 2, 3), (2, 2, 3, 3), (2, 2, 3, 2)], [2, 1], [-1.0, -1.0]), 20),
         "21", "graph node 2"),
-    "decays, off by one": (lambda: ex.check_decays_until_pruned(0.95, 0.01, 89), "90",
-                           "off by one"),
-    "decays, other": (lambda: ex.check_decays_until_pruned(0.95, 0.01, 50), "90",
-                      "smallest n"),
     "conflation, percent": (lambda: ex.check_conflation_share(fest_of(
         History([(0, 0), (1, 0), (1, 1), (0, 0)], [0, 0, 0], [0.0] * 3),
         History([(0, 0), (2, 0), (2, 2), (0, 0)], [0, 0, 0], [0.0] * 3)), 50), "0.5",
@@ -121,20 +109,12 @@ CASES = {
         History([(0, 0), (1, 0), (1, 1), (0, 0)], [0, 0, 0], [0.0] * 3),
         History([(0, 0), (2, 0), (2, 2), (0, 0)], [0, 0, 0], [0.0] * 3)), 0.25), "0.5",
         "divide by all graph entries"),
-    "variable order, reversed": (lambda: ex.check_variable_order(STEPS, XS, ["c", "a", "b"]),
-                                 "['b', 'a', 'c']", "decreasing"),
-    "variable order, missing": (lambda: ex.check_variable_order(STEPS, XS, ["b", "a"]),
-                                "'b', 'a', 'c'", "every variable once"),
     "level-1 exits, moves": (lambda: ex.check_level1_exits(
         TaxiLocEnv(), "loc", {(23, "pickup"), (20, "putdown"), (22, "east")}),
         "[(20, 'putdown'), (23, 'pickup')]", "moves"),
     "level-1 exits, no end": (lambda: ex.check_level1_exits(TaxiLocEnv(), "loc",
                                                             {(23, "pickup")}),
                               "(20, 'putdown')", "ends the episode"),
-    "first optimal, zero-based": (lambda: ex.check_first_optimal_episode(
-        [300, 40, 15, 20, 14], 15, 2), "3", "from 1"),
-    "first optimal, later": (lambda: ex.check_first_optimal_episode(
-        [300, 40, 15, 20, 14], 15, 5), "3", "earlier"),
     "mean curve, over episodes": (lambda: ex.check_mean_curve(
         RESULTS, "w", "taxi", "q", "steps", [42.0, 38.0]), "80", "over runs"),
     "mean curve, off": (lambda: ex.check_mean_curve(
@@ -151,19 +131,11 @@ CASES = {
                       "linear axes"),
     "slope, swapped": (lambda: ex.check_loglog_slope([1, 10, 100], [1, 100, 10000], 0.5),
                        "2 (", "swapped"),
-    "units, no xi": (lambda: ex.check_continuation_units(
-        fest.make("distractors", base="taxi", k=32), 36), "38", "xi and its return"),
-    "units, base": (lambda: ex.check_continuation_units(
-        fest.make("distractors", base="taxi", k=32), 6), "38", "distractors are part"),
     "start value, first start": (lambda: ex.check_optimal_start_value(
         COFFEE, V_COFFEE[COFFEE.state_index(COFFEE.initial_distribution()[0][0])]),
         f"{START:.4f}", "initial_distribution"),
     "start value, other": (lambda: ex.check_optimal_start_value(COFFEE, 0.0),
                            f"{START:.4f}", "value_iteration"),
-    "parents, only itself": (lambda: ex.check_parents(
-        COFFEE.fmdp, "DeliverCoffee", "HOC", {"HOC"}), "'L'", "CPT tree"),
-    "parents, persists": (lambda: ex.check_parents(COFFEE.fmdp, "DeliverCoffee", "U", set()),
-                          "{'U'}", "itself"),
 }
 
 
@@ -175,13 +147,3 @@ def test_a_wrong_answer_gets_its_hint_without_the_expected_value(name):
     assert hint in verdict.hint + verdict.message, verdict
     assert answer not in repr(verdict), verdict
 
-
-def test_the_reference_answers_pass():
-    assert ex.check_expected_reward(MDP3, 0, 0, 0.2 * 1 + 0.8 * 2)
-    assert ex.check_policy_value(MDP3, POLICY, V_PI)
-    assert ex.check_greedy_policy(MDP3, V_PI, MDP3.q_values(V_PI).argmax(0))
-    assert ex.check_tree_edges([(0, 1, 2), (0, 1, 3), (1, 1, 2)], 7)
-    assert ex.check_factored_count(History([(0, 0), (1, 0), (1, 1)], [0, 1], [0.0, 0.0]), 6)
-    assert ex.check_optimal_start_value(COFFEE, START)
-    assert ex.check_window_means(RESULTS, "w", "taxi", "q", "steps", 2, 3, [18.0, 22.0])
-    assert ex.check_probable_histories(TINY, 0.9, {(0,): [0, 3], (1,): [3], (2,): [2, 3]})

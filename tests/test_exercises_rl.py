@@ -38,18 +38,6 @@ def test_boltzmann_probabilities():
     assert not ex.check_boltzmann_probabilities(q, tau, None)
 
 
-def test_probable_histories():
-    # A -a0-> B -a1-> A -a2-> T with rewards 0, 0, 5 and gamma 0.5: from A, a2 alone returns
-    # 5 > 0.25 * 5 by the loop, so A's best path is [a2]; B's is [a1, a2].
-    A, B, T = (0, 0), (0, 1), (1, 1)
-    h = History([A, B, A, T], [0, 1, 2], [0.0, 0.0, 5.0])
-    assert ex.check_probable_histories(h, 0.5, {A: [2], B: [1, 2]})
-    loop = ex.check_probable_histories(h, 0.5, {A: [0, 1, 2], B: [1, 2]})
-    assert not loop and "first visit" in loop.hint
-    assert "one entry per distinct state" in ex.check_probable_histories(h, 0.5, {A: [2]}).hint
-    assert not ex.check_probable_histories(h, 0.5, [[2], [1, 2]])
-
-
 def test_est_stored_return():
     # Two adds of the sequence (a1, a3) from state (0,): returns with gamma 0.5 are
     # 1 + 0.5 * 2 = 2 and then 3 + 0.5 * 2 = 4; with alpha 0.25 R = 2 + 0.25 (4 - 2) = 2.5.

@@ -3,10 +3,6 @@ the hint for that mistake. References are computed here independently of the che
 
 import math
 
-import fest
-from fest.settings import Settings
-from fest.structures.est import ExtendedSequenceTree
-from fest.structures.history import History
 from fest.teaching import exercises as ex
 
 
@@ -47,26 +43,6 @@ def test_loglog_slope_bad_input_gives_a_verdict():
     assert "two different" in ex.check_loglog_slope([2, 2], [1, 2], 1.0).message
     assert "a number" in ex.check_loglog_slope([1, 2], [1, 2], "one").message
     assert not ex.check_loglog_slope("ab", [1, 2], 1.0)
-
-
-def test_continuation_units_match_the_est_size():
-    # independent reference: one 1-step history stored in a flat EST; its continuation units
-    # divided by the number of stored tuples
-    for k in (0, 3, 32):
-        env = fest.make("distractors", base="taxi", k=k)
-        s, _ = env.reset(seed=k)
-        s2, r, *_ = env.step(0)
-        est = ExtendedSequenceTree(Settings())
-        est.add_history(History([s, s2], [0], [r]))
-        detail = est.size(detail=True)
-        per_tuple = detail["continuations"] // est_tuples(est)
-        assert ex.check_continuation_units(env, per_tuple), k
-    env = fest.make("distractors", base="taxi", k=32)
-    assert "xi and its return" in ex.check_continuation_units(env, 36).hint
-    assert "distractors are part" in ex.check_continuation_units(env, 6).hint
-    assert "base variables" in ex.check_continuation_units(env, 34).hint
-    assert not ex.check_continuation_units(env, 100)
-    assert "whole number" in ex.check_continuation_units(env, 38.0).message
 
 
 def est_tuples(est):

@@ -91,6 +91,23 @@ def test_factored_est_shows_trees_graphs_and_action_names():
         "east ψ=1", "pickup ψ=1"])
 
 
+def test_factored_est_leaves_take_the_names_given_by_initial_state_entries_too():
+    f = FactoredEST(Settings(gamma=0.5), variables=TAXI)
+    first, second = (2, 2, 2, 2), (0, 0, 2, 2)    # <B,B,3,3> then <R,R,3,3>: R sorts first
+    for start in (first, second):
+        f.add_history(History([start, (*start[:2], 3, 2), (*start[:2], 3, 3)], [2, 1],
+                              [1.0, 1.0]))
+    default = _texts(plotting.draw_est(f))
+    named = _texts(plotting.draw_est(f, names={first: "h1", second: "h2"}))
+    tree = next(t for t in named if t.startswith("decision tree"))
+    assert "h1 <B, B, 3, 3>" in tree and "h2 <R, R, 3, 3>" in tree
+    assert any("(h1)" in t for t in named) and any("(h2)" in t for t in named)
+    assert not any("node1" in t or "node2" in t for t in named)
+    assert any("node1 <R, R, 3, 3>" in t for t in default)   # depth-first by default
+    partly = _texts(plotting.draw_est(f, names={first: "h1"}))
+    assert any("node1 <R, R, 3, 3>" in t for t in partly)    # unnamed leaves keep theirs
+
+
 def test_factored_est_graph_lists_links_and_clips_long_contents():
     f = FactoredEST(Settings(), variables=TAXI)
     for y in range(5):  # five initial states, then the same pickup change

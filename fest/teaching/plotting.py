@@ -849,8 +849,8 @@ def draw_fest_node(structure: FactoredEST, node: str, ax: plt.Axes | None = None
     return (_draw_initial_tree if kind == "tree" else _draw_graph)(part, ax, title)
 
 
-def _est_labels(structure, variables: Sequence | None,
-                max_lines: int) -> tuple[nx.DiGraph, dict, dict]:
+def _est_labels(structure, variables: Sequence | None, max_lines: int,
+                names: Mapping | None = None) -> tuple[nx.DiGraph, dict, dict]:
     """(skeleton DiGraph, node labels, edge ``(action, psi)``) of an EST or a Factored-EST."""
     G = structure.to_networkx()
     if "mode" not in G.graph:  # an ExtendedSequenceTree: node 0 is the root
@@ -860,13 +860,16 @@ def _est_labels(structure, variables: Sequence | None,
                   for n, d in G.nodes(data=True)}
         return G, labels, {(u, v): (d["action"], d["psi"]) for u, v, d in G.edges(data=True)}
     kinds = nx.get_node_attributes(G, "kind")
+    # the leaf names asked for, by initial state; entries link to leaves by these names
+    rename = {d["name"]: names[tuple(d["state"])] for _, d in G.nodes(data=True)
+              if d["kind"] == "leaf" and names and tuple(d["state"]) in names}
     skeleton = G.edge_subgraph((u, v) for u, v, k in G.edges(data="kind") if k == "action")
     skeleton = nx.DiGraph(skeleton)
     skeleton.add_node("root")
     labels = {"root": "root"}
     for n in skeleton:
         if kinds[n] == "tree":
-            lines = [f"{d['name']} {state_text(d['state'], variables)} "
+            lines = [f"{rename.get(d['name'], d['name'])} {state_text(d['state'], variables)} "
                      f"{_values_text(d['R'], d['xi'])}"
                      for m, d in G.nodes(data=True) if d["kind"] == "leaf" and m[0] == n]
             labels[n] = "\n".join(["decision tree", *_clip(lines, max_lines)])
@@ -878,7 +881,8 @@ def _est_labels(structure, variables: Sequence | None,
                 after = [G.nodes[t] for t in G.successors(m)]
                 lines += [f"{head} → " + ", ".join(f"{t['variable']}:{t['value']}"
                                                    for t in after)] if after else []
-                lines += [f"{head} ({e['link']}) {_values_text(e['R'], e['xi'])}"
+                lines += [f"{head} ({rename.get(e['link'], e['link'])}) "
+                          f"{_values_text(e['R'], e['xi'])}"
                           for e in d["entries"]]
             labels[n] = "\n".join(_clip(lines, max_lines))
     return skeleton, labels, {(u, v): (G.edges[u, v]["action"], G.edges[u, v]["psi"])
@@ -887,7 +891,8 @@ def _est_labels(structure, variables: Sequence | None,
 
 def draw_est(structure, ax: plt.Axes | None = None, variables: Sequence | None = None,
              actions: Sequence[str] | None = None, max_lines: int = 8,
-             path: Sequence[int] = (), title: str | None = None) -> plt.Axes:
+             path: Sequence[int] = (), title: str | None = None,
+             names: Mapping | None = None) -> plt.Axes:
     r"""Draw an Extended Sequence Tree or a Factored-EST (Sec. 2.3.1, Fig. 3.3).
 
     Drawn left to right by :func:`draw_layered`, with a key; edges show the action and
@@ -896,7 +901,8 @@ def draw_est(structure, ax: plt.Axes | None = None, variables: Sequence | None =
     :class:`~fest.structures.factored_est.FactoredEST` the root's children list the leaves of their
     decision tree (``node1 <state> R xi``) and every deeper node its difference graph:
     ``var:value (link) R xi`` per entry and ``var:value → next`` per link; the leaf and
-    entry names are those of :meth:`FactoredEST.to_networkx`.
+    entry names are those of :meth:`FactoredEST.to_networkx` unless ``names`` renames the
+    leaves.
 
     Parameters
     ----------
@@ -912,6 +918,10 @@ def draw_est(structure, ax: plt.Axes | None = None, variables: Sequence | None =
         Actions from the root (e.g. those a cursor took): their edges are highlighted and
         kept when the drawing is cut (:func:`draw_layered` shows the first levels that fit).
     title : str, optional
+    names : mapping {initial state: str}, optional
+        Factored-EST only: the name of the leaf of each of these initial states (a state is
+        a tuple of value indices), also where an entry links to it (e.g. the names of the
+        histories, so that drawings of one notebook agree); other leaves keep theirs.
 
     Returns
     -------
@@ -929,7 +939,7 @@ def draw_est(structure, ax: plt.Axes | None = None, variables: Sequence | None =
     """
     if variables is None:
         variables = getattr(structure, "variables", None)
-    G, labels, edges = _est_labels(structure, variables, max_lines)
+    G, labels, edges = _est_labels(structure, variables, max_lines, names)
     root = 0 if 0 in G else "root"
     nodes = path_nodes(G, root, path)
     return draw_layered(

@@ -80,7 +80,9 @@ def draw_insertions(histories: Sequence[History], step: int, mode: str = "thesis
     """The Factored-EST after the first ``step`` insertions, drawn (a pure function).
 
     The decision trees of the root's children and the difference graphs below them are
-    drawn by :func:`fest.teaching.plotting.draw_est`; the title names the last history added.
+    drawn by :func:`fest.teaching.plotting.draw_est`; the title names the last history added,
+    and the leaf of the initial state of history ``i`` is named ``node<i>`` (counted from
+    1, in the order of ``histories``), whatever the order of the tree.
     The figure is not registered with pyplot, so nothing is shown twice in a notebook.
 
     Parameters
@@ -115,13 +117,17 @@ def draw_insertions(histories: Sequence[History], step: int, mode: str = "thesis
         names = [actions[a] if actions is not None else f"a{a}" for a in last.actions]
         start = state_text(last.states[0], variables)
         title += f": last added {start} {' '.join(names)}"
+    leaves = {}
+    for i, h in enumerate(histories[:step], start=1):
+        leaves.setdefault(tuple(h.states[0]), f"node{i}")
     if figsize is None:
-        ax = draw_est(structure, variables=variables, actions=actions, title=title)
+        ax = draw_est(structure, variables=variables, actions=actions, title=title,
+                      names=leaves)
         plt.close(ax.figure)  # made by pyplot to its size: shown only where it is displayed
         return ax.figure
     fig = Figure(figsize=figsize)
     draw_est(structure, ax=fig.add_subplot(), variables=variables, actions=actions,
-             title=title)
+             title=title, names=leaves)
     return fig
 
 

@@ -7,18 +7,19 @@ line (plus a hint when wrong). Checks accept wrong answers of the wrong type gra
 say what was expected instead of raising from deep inside.
 
 The checks live in one module per notebook topic (``mdp``: 01-02, ``rl``: 03, ``est``:
-04-05, ``factored_est``: 06-07, ``hexq``: 08, ``experiments``: 09, ``scaling``: 10-11, ``sdp``:
-12, ``structure``: 13) and are all re-exported here, with :class:`Verdict` and :class:`NotYet`.
+04-05, ``factored_est``: 06-07, ``hexq``: 08, ``experiments``: 09, ``scaling``: 10-11,
+``capstone``: the end of 11, ``sdp``: 12, ``structure``: 13) and are all re-exported here,
+with :class:`Verdict` and :class:`NotYet`.
 """
 
 from __future__ import annotations
 
 from fest.teaching.exercises.base import NotYet, Verdict
+from fest.teaching.exercises.capstone import check_many_lamps, check_memory_claim
 from fest.teaching.exercises.est import (
     check_est_stored_return,
     check_factored_count,
     check_history_diff_fn,
-    check_probable_histories,
     check_probable_histories_fn,
     check_replayed_state,
     check_state_diff,
@@ -32,17 +33,14 @@ from fest.teaching.exercises.factored_est import (
     SequenceStub,
     check_add_state_diff,
     check_conflation_share,
-    check_decays_until_pruned,
     check_decays_until_pruned_fn,
     check_factored_epsilon_greedy,
     check_fest_size,
     check_tree_edges,
 )
 from fest.teaching.exercises.hexq import (
-    check_first_optimal_episode,
     check_first_optimal_episode_fn,
     check_level1_exits,
-    check_variable_order,
     check_variable_order_fn,
 )
 from fest.teaching.exercises.mdp import (
@@ -51,7 +49,6 @@ from fest.teaching.exercises.mdp import (
     check_greedy_policy,
     check_policy_value,
     check_policy_value_fn,
-    check_state_count,
     check_taxi_valid_fn,
 )
 from fest.teaching.exercises.rl import (
@@ -60,11 +57,9 @@ from fest.teaching.exercises.rl import (
     check_q_update,
 )
 from fest.teaching.exercises.scaling import (
-    check_continuation_units,
     check_continuation_units_fn,
     check_loglog_slope,
     check_optimal_start_value,
-    check_parents,
     check_parents_fn,
 )
 from fest.teaching.exercises.sdp import check_merge_max, check_regress_one
@@ -81,39 +76,34 @@ __all__ = [
     "check_bootstrap_ci",
     "check_chi_square",
     "check_conflation_share",
-    "check_continuation_units",
     "check_continuation_units_fn",
-    "check_decays_until_pruned",
     "check_decays_until_pruned_fn",
     "check_est_stored_return",
     "check_expected_reward",
     "check_factored_count",
     "check_factored_epsilon_greedy",
     "check_fest_size",
-    "check_first_optimal_episode",
     "check_first_optimal_episode_fn",
     "check_greedy_policy",
     "check_history_diff_fn",
     "check_level1_exits",
     "check_loglog_slope",
+    "check_many_lamps",
     "check_mean_curve",
+    "check_memory_claim",
     "check_merge_max",
     "check_optimal_start_value",
-    "check_parents",
     "check_parents_fn",
     "check_policy_value",
     "check_policy_value_fn",
-    "check_probable_histories",
     "check_probable_histories_fn",
     "check_q_learning_loop",
     "check_q_update",
     "check_regress_one",
     "check_replayed_state",
-    "check_state_count",
     "check_state_diff",
     "check_taxi_valid_fn",
     "check_tree_edges",
-    "check_variable_order",
     "check_variable_order_fn",
     "check_window_means",
 ]

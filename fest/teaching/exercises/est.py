@@ -24,52 +24,9 @@ from fest.structures.history import (
 from fest.teaching.exercises.base import Case, Verdict, as_float, check_function, not_whole
 
 __all__ = ["check_est_stored_return", "check_factored_count", "check_history_diff_fn",
-           "check_probable_histories", "check_probable_histories_fn", "check_replayed_state",
-           "check_state_diff"]
+           "check_probable_histories_fn", "check_replayed_state", "check_state_diff"]
 
 Paths = dict[tuple[int, ...], tuple[int, ...]]
-
-
-def check_probable_histories(history, gamma: float, answer: object) -> Verdict:
-    """Exercise: the probable histories of a history (Alg. 11), as ``{state: [actions]}``.
-
-    The answer maps each state that has an action in ``history`` to the action sequence of
-    its best path to the final state. The reference is
-    :func:`fest.structures.history.probable_histories`.
-
-    Examples
-    --------
-    >>> from fest.structures.history import History
-    >>> h = History([(0,), (1,), (0,), (2,)], [0, 1, 2], [-1.0, -1.0, 0.0])
-    >>> check_probable_histories(h, 0.9, {(0,): [2], (1,): [1, 2]})
-    [correct] probable histories: 2 states, each with its best path (Alg. 11)
-    """
-    name = "probable histories"
-    expected = {p.states[0]: list(p.actions) for p in probable_histories(history, gamma)}
-    if not isinstance(answer, dict):
-        return Verdict(name, False, f"expected a dict state -> list of actions, got "
-                       f"{type(answer).__name__}")
-    try:
-        given = {tuple(int(v) for v in s): [int(a) for a in acts] for s, acts in answer.items()}
-    except (TypeError, ValueError):
-        return Verdict(name, False, "keys must be states (tuples of ints) and values lists of "
-                       "action indices")
-    missing = [s for s in expected if s not in given]
-    extra = [s for s in given if s not in expected]
-    if missing or extra:
-        return Verdict(name, False, f"{len(missing)} states missing, {len(extra)} that should "
-                       "not be there",
-                       "one entry per distinct state that has an action in the history "
-                       "(not the final state)")
-    for s, acts in expected.items():
-        if given[s] != acts:
-            hint = "compare returns: a later visit of the same state may have a better path"
-            first = history.states.index(s)
-            if given[s] == list(history.actions[first:]):
-                hint = "that is the history from the first visit; Alg. 11 jumps to the later " \
-                       "visit of a state when its path returns more"
-            return Verdict(name, False, f"state {s}: {given[s]} is not its best path", hint)
-    return Verdict(name, True, f"{len(expected)} states, each with its best path (Alg. 11)")
 
 
 def check_est_stored_return(histories, settings, sequence: object, state: object,

@@ -12,7 +12,6 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from fest.checks import check_int, is_int
-from fest.errors import InvalidSettingsError
 from fest.learning.policies import Choice, factored_epsilon_greedy
 from fest.settings import Settings
 from fest.structures.diff_graph import EMPTY, DifferenceGraph
@@ -29,8 +28,8 @@ from fest.teaching.exercises.base import (
 )
 
 __all__ = ["SequenceStub", "check_add_state_diff", "check_conflation_share",
-           "check_decays_until_pruned", "check_decays_until_pruned_fn",
-           "check_factored_epsilon_greedy", "check_fest_size", "check_tree_edges"]
+           "check_decays_until_pruned_fn", "check_factored_epsilon_greedy", "check_fest_size",
+           "check_tree_edges"]
 
 Label = tuple[int, ...]
 Links = dict[Label, frozenset[Label]]
@@ -87,39 +86,6 @@ def check_fest_size(history, answer: object, mode: str = "thesis") -> Verdict:
     if answer == est.size():
         hint = "that is the EST size; F-EST stores differences, not whole states"
     return Verdict(name, False, f"{answer} units is not the size", hint)
-
-
-def check_decays_until_pruned(xi_decay: float, threshold: float, answer: object) -> Verdict:
-    """Exercise: after how many updates a leaf inserted once (xi = 1) is pruned (Alg. 15).
-
-    Raises
-    ------
-    InvalidSettingsError
-        If ``xi_decay`` is not in (0, 1) or ``threshold`` not > 0 (it would never be pruned).
-
-    Examples
-    --------
-    >>> check_decays_until_pruned(0.5, 0.2, 3)
-    [correct] decays until pruned: a value of 1 falls below 0.2 at update 3
-    """
-    name = "decays until pruned"
-    if not 0.0 < xi_decay < 1.0 or not threshold > 0.0:
-        raise InvalidSettingsError(f"need xi_decay in (0, 1) and threshold > 0, got "
-                                   f"{xi_decay!r} and {threshold!r}")
-    tree = InitialStateTree(1)
-    tree.insert((0,), R=0.0, alpha=1.0)
-    expected = 0
-    while len(tree):
-        expected += 1
-        tree.decay(xi_decay, threshold)
-    if not is_int(answer):
-        return not_whole(name, answer)
-    if answer == expected:
-        return Verdict(name, True, f"a value of 1 falls below {threshold:g} at update {expected}")
-    hint = "the smallest n with xi_decay ** n < threshold"
-    if abs(answer - expected) == 1:
-        hint = "off by one: a leaf is pruned when xi < threshold right after a decay"
-    return Verdict(name, False, f"{answer} is not the number of updates", hint)
 
 
 def check_conflation_share(structure, answer: object) -> Verdict:

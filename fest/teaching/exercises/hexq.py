@@ -10,43 +10,7 @@ from fest.checks import check_int, is_int
 from fest.learning.hexq import Transition, change_counts, variable_order
 from fest.teaching.exercises.base import Case, Verdict, check_function
 
-__all__ = ["check_first_optimal_episode", "check_first_optimal_episode_fn",
-           "check_level1_exits", "check_variable_order", "check_variable_order_fn"]
-
-
-def check_variable_order(transitions, variables, answer: object) -> Verdict:
-    """Exercise: HEXQ's variable order, most often changing first (Sec. 2.4.2.1).
-
-    The reference is :func:`fest.learning.hexq.variable_order` of the exploration ``transitions``
-    (ties keep the environment's order); ``variables`` are ``env.variables``.
-
-    Examples
-    --------
-    >>> from fest.models.factored import Variable
-    >>> from fest.learning.hexq import Transition
-    >>> xs = [Variable("a", (0, 1)), Variable("b", (0, 1, 2))]
-    >>> steps = [Transition((0, 0), 0, 0.0, (0, 1), False),
-    ...          Transition((0, 1), 0, 0.0, (1, 2), False)]
-    >>> check_variable_order(steps, xs, ["b", "a"])
-    [correct] variable order: ['b', 'a'] (changes: b 2, a 1)
-    """
-    name = "variable order"
-    names = [v.name for v in variables]
-    counts = change_counts(transitions, len(names))
-    expected = [names[i] for i in variable_order(transitions, len(names))]
-    try:
-        given = [str(v) for v in answer]  # type: ignore[union-attr]
-    except TypeError:
-        return Verdict(name, False, f"expected a list of variable names, got {answer!r}")
-    if isinstance(answer, str) or given != expected:
-        hint = "count, for each variable, the transitions whose next state has another value"
-        if given == expected[::-1]:
-            hint = "level 1 is the variable that changes most often: sort in decreasing order"
-        elif sorted(given) != sorted(names):
-            hint = f"list every variable once: {names}"
-        return Verdict(name, False, f"{given!r} is not the order of the change counts", hint)
-    detail = ", ".join(f"{names[i]} {counts[i]}" for i in variable_order(transitions, len(names)))
-    return Verdict(name, True, f"{expected} (changes: {detail})")
+__all__ = ["check_first_optimal_episode_fn", "check_level1_exits", "check_variable_order_fn"]
 
 
 def _level1_exits(env, variable: int) -> set[tuple[int, str]]:
@@ -107,37 +71,6 @@ def check_level1_exits(env, variable: str, answer: object) -> Verdict:
     elif expected - given and all(a == "putdown" for _, a in expected - given):
         hint = "the delivery ends the episode: a terminating step is an exit too"
     return Verdict(name, False, f"{sorted(given)} are not the exits", hint)
-
-
-def check_first_optimal_episode(steps: object, optimal: int, answer: object) -> Verdict:
-    """Exercise: the first episode (1-based) whose step count is at most ``optimal``.
-
-    ``None`` is the answer when no episode gets there.
-
-    Examples
-    --------
-    >>> check_first_optimal_episode([90, 40, 15, 17, 15], 15, 3)
-    [correct] first optimal episode: 3
-    """
-    name = "first optimal episode"
-    counts = np.asarray(steps, dtype=float)
-    hits = np.flatnonzero(counts <= optimal)
-    expected = int(hits[0]) + 1 if hits.size else None
-    if answer is None or expected is None:
-        if answer is expected:
-            return Verdict(name, True, "no episode reaches the optimal step count")
-        return Verdict(name, False, f"got {answer!r}",
-                       "look for the first episode with steps <= the optimum; None if none")
-    if not is_int(answer):
-        return Verdict(name, False, f"expected a whole number or None, got {answer!r}")
-    if answer == expected:
-        return Verdict(name, True, f"{expected}")
-    hint = "the first episode whose steps are <= the optimal count"
-    if answer == expected - 1:
-        hint = "episodes are counted from 1, as in the thesis figures"
-    elif hits.size > 1 and answer in hits + 1:
-        hint = "that episode is optimal, but an earlier one already was"
-    return Verdict(name, False, f"{answer} is not the first optimal episode", hint)
 
 
 def _random_transitions(rng: np.random.Generator) -> tuple[list[Transition], int]:

@@ -6,15 +6,14 @@ from collections.abc import Callable
 
 import numpy as np
 
-from fest.checks import check_int, is_int
+from fest.checks import check_int
 from fest.domains.taxi import LANDMARKS, TaxiEnv
 from fest.models.dp import policy_evaluation
 from fest.models.mdp import MDP
-from fest.teaching.exercises.base import Case, Verdict, as_float, call, check_function, not_whole
+from fest.teaching.exercises.base import Case, Verdict, as_float, call, check_function
 
 __all__ = ["check_bellman_backup", "check_expected_reward", "check_greedy_policy",
-           "check_policy_value", "check_policy_value_fn", "check_state_count",
-           "check_taxi_valid_fn"]
+           "check_policy_value", "check_policy_value_fn", "check_taxi_valid_fn"]
 
 
 def _random_mdps(n: int, seed: int) -> list[MDP]:
@@ -158,31 +157,6 @@ def check_policy_value(mdp: MDP, policy: np.ndarray, values: object) -> Verdict:
     return Verdict(name, False, f"state {mdp.states[s]}: {v[s]:.4f} is not V^pi",
                    "V = r_pi + gamma P_pi V: solve it, or iterate it until it stops changing; "
                    "terminal states are 0")
-
-
-def check_state_count(env, answer: object) -> Verdict:
-    """Exercise: how many valid states a domain has (what ``env.to_mdp()`` enumerates).
-
-    Examples
-    --------
-    >>> import fest
-    >>> check_state_count(fest.make("room"), 73)
-    [correct] state count: room has 73 valid states
-    """
-    name = "state count"
-    expected = len(env.valid_states())
-    product = 1
-    for var in env.variables:
-        product *= len(var)
-    if not is_int(answer):
-        return not_whole(name, answer)
-    if answer == expected:
-        return Verdict(name, True, f"{env.name} has {expected} valid states")
-    hint = "count env.valid_states(), or reason which value combinations cannot happen"
-    if answer == product:
-        hint = (f"{product} is the product of the variables' sizes; some combinations are "
-                "invalid (read the domain's docstring)")
-    return Verdict(name, False, f"{answer} is not the number of valid states", hint)
 
 
 def _solve_variant(mdp: MDP, policy: np.ndarray, mistake: str) -> np.ndarray | None:

@@ -10,7 +10,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from fest.checks import is_int, is_real
+from fest.checks import is_real
 from fest.domains import make
 from fest.models.dp import value_iteration
 from fest.teaching.exercises.base import (
@@ -18,12 +18,11 @@ from fest.teaching.exercises.base import (
     Verdict,
     as_float,
     check_function,
-    not_whole,
     read_whole,
 )
 
-__all__ = ["check_continuation_units", "check_continuation_units_fn", "check_loglog_slope",
-           "check_optimal_start_value", "check_parents", "check_parents_fn"]
+__all__ = ["check_continuation_units_fn", "check_loglog_slope", "check_optimal_start_value",
+           "check_parents_fn"]
 
 
 def check_loglog_slope(x: object, y: object, answer: object) -> Verdict:
@@ -71,35 +70,6 @@ def check_loglog_slope(x: object, y: object, answer: object) -> Verdict:
     return Verdict(name, False, f"{got:.4g} is not the fitted slope", hint)
 
 
-def check_continuation_units(env, answer: object) -> Verdict:
-    """Exercise: the units of one continuation tuple ``<s, xi, R>`` of the flat EST in ``env``.
-
-    docs/internals.md#size-units: a tuple costs k + 2 units, k the number of state variables
-    (the whole state, distractors included, then xi and R).
-
-    Examples
-    --------
-    >>> import fest
-    >>> check_continuation_units(fest.make("distractors", base="taxi", k=3), 9)
-    [correct] continuation units: 9 = 7 state values + xi + R
-    """
-    name = "continuation units"
-    n = len(env.variables)
-    if not is_int(answer):
-        return not_whole(name, answer)
-    if answer == n + 2:
-        return Verdict(name, True, f"{answer} = {n} state values + xi + R")
-    hint = "a tuple stores the whole state, one unit per variable, then xi and R"
-    base = getattr(env, "base_env", None)
-    if answer == n:
-        hint = "a tuple also stores its eligibility xi and its return R"
-    elif base is not None and answer == len(base.variables) + 2:
-        hint = "the distractors are part of the state: the flat EST stores every one of them"
-    elif base is not None and answer == n - len(base.variables) + 2:
-        hint = "the base variables (taxi's Dest, Pass, x, y) are stored too"
-    return Verdict(name, False, f"{answer} is not the size of one tuple", hint)
-
-
 def check_optimal_start_value(env, answer: object) -> Verdict:
     """Exercise: the optimal expected return from the start of a (small) domain.
 
@@ -126,30 +96,6 @@ def check_optimal_start_value(env, answer: object) -> Verdict:
     return Verdict(name, False, f"got {value:.4f}, not V* of the start",
                    "solve env.to_mdp() with fest.models.dp.value_iteration and read V at the start "
                    "state (weight by env.initial_distribution() if the start is random)")
-
-
-def check_parents(fmdp, action: str, variable: str, answer: object) -> Verdict:
-    """Exercise: the parents of ``variable`` in the DBN of ``action`` (the variables its CPT tests).
-
-    Examples
-    --------
-    >>> import fest
-    >>> coffee = fest.make("coffee").fmdp
-    >>> check_parents(coffee, "DeliverCoffee", "HOC", {"HOC", "HRC", "L"})
-    [correct] DBN parents: HOC' depends on ['HOC', 'HRC', 'L'] under DeliverCoffee
-    """
-    name = "DBN parents"
-    expected = set(fmdp.dbns[fmdp.actions.index(action)].parents(variable))
-    try:
-        given = {str(v) for v in answer}  # type: ignore[union-attr]
-    except TypeError:
-        return Verdict(name, False, f"expected a set of variable names, got {answer!r}")
-    if given == expected:
-        return Verdict(name, True, f"{variable}' depends on {sorted(expected)} under {action}")
-    hint = ("a variable without a CPT persists: its only parent is itself"
-            if variable not in fmdp.dbns[fmdp.actions.index(action)].cpts
-            else "list every variable tested anywhere in the CPT tree of this variable")
-    return Verdict(name, False, f"{sorted(given)} is not the parent set", hint)
 
 
 def check_continuation_units_fn(units: Callable[[object], object]) -> Verdict:
