@@ -22,7 +22,7 @@ bench
     Speed and size ratios measured side by side, each with its goal.
 draw KIND DOMAIN [ARG ...] OUT
     A drawing of :data:`fest.teaching.drawings.DRAWINGS` into a PNG or SVG file.
-exercises export SOURCE OUT / exercises check PATH ... / exercises grade SUBMISSIONS
+exercises export SOURCE OUT / exercises check PATH ... / exercises grade SUBMISSIONS --source DIR
     Student copies of the notebooks, their scores, and a class's gradebook.
 """
 

@@ -54,9 +54,9 @@ def test_annotated_exercises_score_as_before(tmp_path) -> None:
     student = student_notebook(nb, "teacher.ipynb")
     assert all("assert verdict" not in c.source for c in student.cells)
     nbformat.write(student, tmp_path / "student.ipynb")
-    # a wrong teacher answer raises with the verdict (what nbgrader's grading sees)
+    # a wrong answer fails the hidden test with the verdict (what nbgrader's grading sees)
     assert [(r.status, r.cell) for r in check_notebook(teacher)] == [("correct", 3),
-                                                                     ("error", 5)]
+                                                                     ("not yet", 5)]
     assert "not yet" in check_notebook(teacher)[1].detail
     assert [r.status for r in check_notebook(tmp_path / "student.ipynb")] == ["not done"] * 2
 

@@ -22,6 +22,7 @@ from hypothesis import strategies as st
 
 from fest.cli import main
 from fest.teaching import classroom, gradebook
+from fest.teaching.annotate import annotate
 from fest.teaching.classroom import InvalidNotebookError, export, student_source
 from fest.teaching.gradebook import check_notebook
 
@@ -330,8 +331,7 @@ def test_this_repository_ignores_student() -> None:
         classroom.check_outside_repository(root / "notebooks" / "student")
 
 
-def test_grade_writes_a_gradebook_with_right_not_yet_and_missing(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def _teacher_in_nbgrader_form(folder: Path) -> Path:
     cells = [nbformat.v4.new_code_cell("from fest.teaching.exercises import Verdict\n"
                                        "def check_one(x):\n"
                                        "    return Verdict('one', x == 1, 'ok', 'count again')"),
@@ -340,30 +340,57 @@ def test_grade_writes_a_gradebook_with_right_not_yet_and_missing(
                                        metadata={"nbgrader": {"points": 2}}),
              nbformat.v4.new_markdown_cell("**Exercise 2 (one again).**"),
              nbformat.v4.new_code_cell(f"{BEGIN}\ny = 1\n{END}\ncheck_one(y)")]
-    teacher = _write(tmp_path / "teacher", "t.ipynb", cells)
+    nb = annotate(nbformat.v4.new_notebook(cells=cells), "t.ipynb")
+    folder.mkdir(parents=True)
+    nbformat.write(nb, folder / "t.ipynb")
+    return folder / "t.ipynb"
+
+
+def _answer_cell(path: Path, grade_id: str, source: str) -> None:
+    nb = nbformat.read(path, as_version=4)
+    for cell in nb.cells:
+        if cell.metadata.get("nbgrader", {}).get("grade_id") == grade_id:
+            cell.source = source
+    nbformat.write(nb, path)
+
+
+def test_grade_writes_a_gradebook_with_right_not_yet_and_missing(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    teacher = _teacher_in_nbgrader_form(tmp_path / "teacher")
     submissions = tmp_path / "submissions"
-    for student in ("ana", "bo"):
+    for student in ("ana", "bo", "dee"):
         export(teacher, submissions / student)
-    _answer(submissions / "ana" / "t.ipynb", classroom.STUB, "x = y = 1")  # both right
-    nb = nbformat.read(submissions / "bo" / "t.ipynb", as_version=4)
-    nb.cells[2].source = nb.cells[2].source.replace(classroom.STUB, "x = 2")  # wrong
-    nbformat.write(nb, submissions / "bo" / "t.ipynb")
+    _answer_cell(submissions / "ana" / "t.ipynb", "ex1-answer", "x = 1")
+    _answer_cell(submissions / "ana" / "t.ipynb", "ex2-answer", "y = 1")
+    _answer_cell(submissions / "bo" / "t.ipynb", "ex1-answer", "x = 2")      # wrong
+    # dee games it: deletes the checks and prints a verdict of her own
+    nb = nbformat.read(submissions / "dee" / "t.ipynb", as_version=4)
+    nb.cells = [c for c in nb.cells if "check_one(" not in c.source or "def" in c.source]
+    nb.cells.append(nbformat.v4.new_code_cell("print('[correct] one: ok')"))
+    nbformat.write(nb, submissions / "dee" / "t.ipynb")
     _write(submissions / "cy", "other.ipynb", [nbformat.v4.new_markdown_cell("no exercise")])
-    assert main(["exercises", "grade", str(submissions)]) == 0
+    assert main(["exercises", "grade", str(submissions), "--source", str(teacher.parent)]) == 0
     out = capsys.readouterr().out.splitlines()
-    assert out[:4] == ["student  correct  points", "ana      2/2      3/3",
-                       "bo       0/2      0/3", "cy       0/2      0/3"]
+    assert out[:5] == ["student  correct  points", "ana      2/2      3/3",
+                       "bo       0/2      0/3", "cy       0/2      0/3", "dee      0/2      0/3"]
     with open(submissions / "gradebook.csv", newline="") as file:
         rows = list(csv.DictReader(file))
     assert [(r["student"], r["exercise"], r["verdict"], r["points"], r["possible"])
             for r in rows] == [
         ("ana", "1", "correct", "2.0", "2.0"), ("ana", "2", "correct", "1.0", "1.0"),
         ("bo", "1", "not yet", "0.0", "2.0"), ("bo", "2", "not done", "0.0", "1.0"),
-        ("cy", "1", "missing", "0.0", "2.0"), ("cy", "2", "missing", "0.0", "1.0")]
+        ("cy", "1", "missing", "0.0", "2.0"), ("cy", "2", "missing", "0.0", "1.0"),
+        ("dee", "1", "not done", "0.0", "2.0"), ("dee", "2", "not done", "0.0", "1.0")]
     assert {r["title"] for r in rows} == {"Exercise 1 (one)", "Exercise 2 (one again)"}
 
 
 def test_grade_refuses_a_folder_without_students(tmp_path: Path,
                                                  capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["exercises", "grade", str(tmp_path)]) == 2
+    teacher = _teacher_in_nbgrader_form(tmp_path / "teacher")
+    (tmp_path / "empty").mkdir()
+    assert main(["exercises", "grade", str(tmp_path / "empty"), "--source",
+                 str(teacher.parent)]) == 2
     assert "no student folder" in capsys.readouterr().err
+    plain = _write(tmp_path / "plain", "t.ipynb", [nbformat.v4.new_code_cell("x = 1")])
+    assert main(["exercises", "grade", str(tmp_path), "--source", str(plain.parent)]) == 2
+    assert "nbgrader's form" in capsys.readouterr().err

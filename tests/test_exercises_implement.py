@@ -387,3 +387,34 @@ def test_require_returns_a_pass_and_raises_not_yet():
     assert isinstance(info.value, AssertionError)
     assert str(info.value) == repr(wrong)
     assert wrong.message in str(info.value) and wrong.hint in str(info.value)
+
+
+def _contains(graph, ends, S):
+    """The containment test written from Sec. 3.2's bullets."""
+    labels = list(S) or [()]
+    return (all(x in graph for x in labels)
+            and all(labels[i + 1] in graph[labels[i]] for i in range(len(labels) - 1))
+            and labels[-1] in ends)
+
+
+def test_containment_check_takes_the_rule_and_names_each_mistake():
+    assert ex.check_contains_fn(_contains).passed
+
+    def no_links(graph, ends, S):
+        labels = list(S) or [()]
+        return all(x in graph for x in labels) and labels[-1] in ends
+
+    def no_entry(graph, ends, S):
+        labels = list(S) or [()]
+        return all(x in graph for x in labels) and all(
+            labels[i + 1] in graph[labels[i]] for i in range(len(labels) - 1))
+
+    def empty_always(graph, ends, S):
+        return True if not S else _contains(graph, ends, S)
+
+    for wrong, hint in ((no_links, "link to the next"), (no_entry, "hold an entry"),
+                        (empty_always, "only when the node () holds an entry")):
+        verdict = ex.check_contains_fn(wrong)
+        assert not verdict.passed and hint in verdict.hint, (wrong.__name__, verdict)
+    for constant in (True, False, None):
+        assert not ex.check_contains_fn(lambda g, e, S, c=constant: c).passed

@@ -4,8 +4,11 @@ The pages are the committed files as they are (the notebooks with their stored o
 is executed), staged into one folder because mkdocs wants a single ``docs_dir``:
 
 - ``README.md`` becomes the home page (``index.md``; links to it are rewritten),
-- ``environment.md``, ``LICENSE``, ``CITATION.cff``, ``docs/`` (figures included) and
-  ``notebooks/*.ipynb`` keep their paths, so the links between them work unchanged.
+- ``environment.md``, ``LICENSE``, ``CITATION.cff``, ``docs/`` (figures included),
+  ``data/figures/`` (the claims page shows them) and ``notebooks/*.ipynb`` keep their paths,
+  so the links between them keep working; in the notebooks' markdown (which mkdocs does not
+  rewrite) a link to ``x.md`` or ``y.ipynb`` becomes a link to its page, ``x.html`` or
+  ``y.html``.
 
 The build is strict: a link to a page or anchor that does not exist fails it.
 
@@ -17,6 +20,7 @@ Usage: ``python tools/build_site.py [--out FOLDER]`` (default ``site/``, which g
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import re
 import shutil
@@ -33,6 +37,12 @@ DOCS = [("Teaching guide", "docs/teaching.md"), ("Thesis map", "docs/thesis_map.
         ("Claims", "docs/claims.md"), ("Ambiguities", "docs/ambiguities.md"),
         ("Internals", "docs/internals.md"), ("API", "docs/api.md")]
 _README_LINK = re.compile(r"\((\.\./)?README\.md(#[^)]*)?\)")
+# a relative link to a page (not a URL): (path.md#anchor) or (path.ipynb)
+_PAGE_LINK = re.compile(r"\]\((?![a-z]+:)([^)\s#]+)\.(md|ipynb)(#[^)\s]*)?\)")
+
+
+def _html_link(match: re.Match) -> str:
+    return f"]({match[1]}.html{match[3] or ''})"
 
 
 def stage(folder: Path) -> list[Path]:
@@ -42,10 +52,17 @@ def stage(folder: Path) -> list[Path]:
     for name in ("environment.md", "LICENSE", "CITATION.cff"):   # the README links to them
         shutil.copy(ROOT / name, folder / name)
     shutil.copytree(ROOT / "docs", folder / "docs")
+    shutil.copytree(ROOT / "data" / "figures", folder / "data" / "figures")  # claims.md shows them
     (folder / "notebooks").mkdir()
     notebooks = sorted((ROOT / "notebooks").glob("*.ipynb"))
     for path in notebooks:
-        shutil.copy(path, folder / "notebooks" / path.name)
+        nb = json.loads(path.read_text(encoding="utf-8"))
+        for cell in nb["cells"]:
+            if cell["cell_type"] == "markdown":   # mkdocs does not rewrite links in notebooks
+                text = "".join(cell["source"])
+                cell["source"] = _PAGE_LINK.sub(_html_link, _README_LINK.sub(
+                    lambda m: f"({m[1] or ''}index.md{m[2] or ''})", text))
+        (folder / "notebooks" / path.name).write_text(json.dumps(nb), encoding="utf-8")
     for page in folder.rglob("*.md"):
         text = page.read_text(encoding="utf-8")
         fixed = _README_LINK.sub(lambda m: f"({m[1] or ''}index.md{m[2] or ''})", text)

@@ -84,6 +84,9 @@ def add_grade_arguments(parser: argparse.ArgumentParser) -> None:
     """Declare the arguments of ``fest exercises grade``."""
     parser.add_argument("submissions", type=Path, metavar="SUBMISSIONS",
                         help="a folder with one folder of notebooks per student")
+    parser.add_argument("--source", type=Path, required=True, metavar="DIR",
+                        help="the teacher's notebooks (e.g. notebooks/): their checks and hidden "
+                             "tests grade the students' answers")
     parser.add_argument("--out", type=Path, default=None, metavar="CSV",
                         help="the gradebook (default: SUBMISSIONS/gradebook.csv)")
     _add_timeout(parser)
@@ -97,15 +100,18 @@ def grade_main(args: argparse.Namespace) -> int:
     Raises
     ------
     UsageError
-        If ``SUBMISSIONS`` is not a folder with a student folder holding a notebook, or the
-        gradebook cannot be written (checked before any notebook runs).
+        If ``SUBMISSIONS`` is not a folder with a student folder holding a notebook, ``--source``
+        holds no notebook in nbgrader's form, or the gradebook cannot be written (checked
+        before any notebook runs).
     """
     if not args.submissions.is_dir():
         raise UsageError(f"{str(args.submissions)!r} is not a folder")
+    if not args.source.is_dir():
+        raise UsageError(f"--source {str(args.source)!r} is not a folder")
     out = args.out if args.out is not None else args.submissions / "gradebook.csv"
     check_output(out, (".csv",))
     try:
-        rows = gradebook.grade(args.submissions, timeout=args.timeout)
+        rows = gradebook.grade(args.submissions, args.source, timeout=args.timeout)
     except InvalidNotebookError as error:
         raise UsageError(str(error)) from error
     gradebook.write_gradebook(rows, out)

@@ -24,7 +24,7 @@ from jupyter_client.manager import KernelManager
 from nbclient import NotebookClient
 
 from fest.errors import InvalidNotebookError
-from fest.teaching.classroom import SKIP_TAG, exercise_cells, read_notebook
+from fest.teaching.classroom import SKIP_TAG, exercise_cells, notebook_paths, read_notebook
 
 __all__ = [
     "ExerciseResult",
@@ -33,6 +33,7 @@ __all__ = [
     "format_report",
     "format_summary",
     "grade",
+    "graded_copy",
     "outcome",
     "write_gradebook",
 ]
@@ -94,6 +95,9 @@ def outcome(outputs: Iterable[dict]) -> tuple[str, str]:
         if output["output_type"] == "error":
             if output["ename"] == "NotImplementedError":
                 return "not done", "NotImplementedError: the exercise is not answered yet"
+            if output["ename"] in ("AssertionError", "NotYet") and \
+                    _VERDICT.match(output["evalue"]):   # the hidden test of a wrong answer
+                return "not yet", output["evalue"]
             return "error", f"{output['ename']}: {output['evalue']}"
         if output["output_type"] == "stream":
             texts.append(output["text"])
@@ -108,7 +112,39 @@ def outcome(outputs: Iterable[dict]) -> tuple[str, str]:
     return ("correct" if set(verdicts) == {"correct"} else "not yet"), shown
 
 
-def check_notebook(path: Path, timeout: int = 120) -> list[ExerciseResult]:
+def graded_copy(teacher: nbformat.NotebookNode, student: nbformat.NotebookNode
+                ) -> nbformat.NotebookNode:
+    """The teacher's notebook with the student's answers in its answer cells (nbgrader's rule).
+
+    Every cell comes from the teacher's copy, so the checks, with their hidden tests, are
+    the teacher's, whatever the student deleted or changed; only the cells the teacher marked
+    as answers (nbgrader ``solution`` cells, by ``grade_id``) come from the student. A missing
+    answer becomes a stub that raises ``NotImplementedError``.
+
+    Examples
+    --------
+    >>> from fest.teaching.annotate import annotate
+    >>> teacher = annotate(nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(
+    ...     "### BEGIN SOLUTION\\nx = 1\\n### END SOLUTION\\ncheck_one(x)")]))
+    >>> student = nbformat.v4.new_notebook(cells=[nbformat.v4.new_code_cell(
+    ...     "check_one = print", metadata={})])   # the check deleted, the answer gone
+    >>> [c.source.splitlines()[0] for c in graded_copy(teacher, student).cells]
+    ['raise NotImplementedError("the answer cell is missing")', 'verdict = check_one(x)']
+    """
+    answers = {cell.metadata["nbgrader"]["grade_id"]: cell for cell in student.cells
+               if cell.cell_type == "code" and cell.metadata.get("nbgrader", {}).get("solution")}
+    copy = nbformat.from_dict(teacher)
+    for cell in copy.cells:
+        meta = cell.metadata.get("nbgrader", {})
+        if meta.get("solution"):
+            given = answers.get(meta["grade_id"])
+            cell.source = given.source if given is not None else \
+                'raise NotImplementedError("the answer cell is missing")'
+    return copy
+
+
+def check_notebook(path: Path, timeout: int = 120,
+                   source: Path | None = None) -> list[ExerciseResult]:
     """Run the notebook at ``path`` as :func:`check` does and score each exercise.
 
     The code cells up to and including the last exercise run in order in one ``python3``
@@ -122,6 +158,10 @@ def check_notebook(path: Path, timeout: int = 120) -> list[ExerciseResult]:
     path : Path
     timeout : int
         Seconds a cell may run; then the kernel is interrupted and the cell counts as an error.
+    source : Path, optional
+        The teacher's copy of the notebook: then the student's answers are run inside it
+        (:func:`graded_copy`), so the exercises, their checks and hidden tests are the
+        teacher's, and a wrong answer fails the hidden test ("not yet").
 
     Returns
     -------
@@ -134,6 +174,8 @@ def check_notebook(path: Path, timeout: int = 120) -> list[ExerciseResult]:
         If ``path`` cannot be read or is not a notebook (:func:`read_notebook`).
     """
     nb = read_notebook(path)
+    if source is not None:
+        nb = graded_copy(read_notebook(source), nb)
     exercises = exercise_cells(nb)
     if not exercises:
         return []
@@ -238,40 +280,53 @@ class GradeRow:
     possible: float
 
 
-def grade(submissions: Path, timeout: int = 120) -> list[GradeRow]:
-    """Score every student's notebooks: one sub-folder of ``submissions`` per student.
+def grade(submissions: Path, source: Path, timeout: int = 120) -> list[GradeRow]:
+    """Score every student's notebooks against the teacher's: one sub-folder per student.
 
-    Each ``*.ipynb`` of each sub-folder is run by :func:`check_notebook`. A notebook that
-    some students handed in and others did not counts as ``"missing"`` for the others, one
-    row per exercise, so every student has the same rows.
+    Each student notebook whose name is a notebook of ``source`` (the teacher's copies, in
+    nbgrader's form) is run by :func:`check_notebook` with the teacher's copy, so every
+    student is graded on the same exercises, checks and hidden tests; a notebook a student did
+    not hand in is ``"missing"``, one row per exercise. Notebooks that are not the teacher's are
+    ignored.
 
     Raises
     ------
     InvalidNotebookError
-        If ``submissions`` holds no sub-folder with a notebook.
+        If ``submissions`` holds no sub-folder with a notebook, ``source`` holds no notebook,
+        or a teacher's notebook has no answer cell in nbgrader's form
+        (:func:`fest.teaching.annotate.annotate`).
     """
+    teachers = {p.name: p for p in notebook_paths(Path(source))}
+    for name, path in teachers.items():
+        if not any(c.metadata.get("nbgrader", {}).get("solution")
+                   for c in read_notebook(path).cells):
+            raise InvalidNotebookError(f"{name}: the teacher's copy has no answer cell in "
+                                       "nbgrader's form; run fest.teaching.annotate.annotate")
     students = sorted(p for p in Path(submissions).iterdir()
                       if p.is_dir() and not p.name.startswith(".") and any(p.glob("*.ipynb")))
     if not students:
         raise InvalidNotebookError(f"{str(submissions)!r} holds no student folder with a "
                                    "notebook; expected SUBMISSIONS/STUDENT/NOTEBOOK.ipynb")
-    scored = {student.name: {path.name: check_notebook(path, timeout)
-                             for path in sorted(student.glob("*.ipynb"))}
+    scored = {student.name: {path.name: check_notebook(path, timeout, teachers[path.name])
+                             for path in sorted(student.glob("*.ipynb")) if path.name in teachers}
               for student in students}
-    exercises: dict[str, list[ExerciseResult]] = {}
-    for notebooks in scored.values():
-        for name, results in notebooks.items():
-            if len(results) > len(exercises.get(name, [])):
-                exercises[name] = results
+    exercises = {name: _exercises(read_notebook(path), name) for name, path in teachers.items()}
     rows = []
     for student, notebooks in scored.items():
-        for name in sorted(exercises):
-            for r in notebooks.get(name) or [
-                    ExerciseResult(name, e.number, e.cell, "missing", "", e.title, e.points)
-                    for e in exercises[name]]:
-                rows.append(GradeRow(student, name, r.number, r.title, r.status,
-                                     r.points if r.passed else 0.0, r.points))
+        for name in sorted(n for n in exercises if exercises[n]):
+            results = notebooks.get(name) or [ExerciseResult(name, e.number, e.cell, "missing",
+                                                             "", e.title, e.points)
+                                              for e in exercises[name]]
+            rows += [GradeRow(student, name, r.number, r.title, r.status,
+                              r.points if r.passed else 0.0, r.points) for r in results]
     return rows
+
+
+def _exercises(nb: nbformat.NotebookNode, name: str) -> list[ExerciseResult]:
+    """The exercises of a notebook, unscored (number, cell, title, points)."""
+    return [ExerciseResult(name, number, cell + 1, "", "", _title(nb, cell, number),
+                           _points(nb.cells[cell]))
+            for number, cell in enumerate(exercise_cells(nb), start=1)]
 
 
 def write_gradebook(rows: Sequence[GradeRow], path: Path) -> None:

@@ -8,8 +8,10 @@ its structure drawings, each loaded (a natural size) and displayed at a readable
 
 from __future__ import annotations
 
+import re
 import shutil
 import sys
+import urllib.parse
 from pathlib import Path
 
 import pytest
@@ -58,3 +60,15 @@ def test_home_page_shows_the_overview_figure_and_notebook_pages_their_drawings(s
             assert page.get_by_text("difference graph").first.is_visible()
         finally:
             browser.close()
+
+
+def test_every_relative_link_of_every_page_has_its_target(site: Path) -> None:
+    """Links between pages (notebook markdown included) point to files the site has."""
+    broken = []
+    for page in sorted(p for p in site.rglob("*.html") if p.name != "404.html"):  # a server's
+        for href in re.findall(r'href="([^"#]+)(?:#[^"]*)?"', page.read_text(encoding="utf-8")):
+            if re.match(r"[a-z]+:|/", href):        # a URL or a server path: not a page link
+                continue
+            if not (page.parent / urllib.parse.unquote(href)).exists():
+                broken.append(f"{page.relative_to(site)} -> {href}")
+    assert not broken, broken[:20]

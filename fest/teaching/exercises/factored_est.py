@@ -27,7 +27,7 @@ from fest.teaching.exercises.base import (
     read_whole,
 )
 
-__all__ = ["SequenceStub", "check_add_state_diff", "check_conflation_share",
+__all__ = ["SequenceStub", "check_add_state_diff", "check_conflation_share", "check_contains_fn",
            "check_decays_until_pruned_fn", "check_factored_epsilon_greedy", "check_fest_size",
            "check_tree_edges"]
 
@@ -494,3 +494,87 @@ def check_factored_epsilon_greedy(policy: Callable[..., object], n_cases: int = 
                   "actions_at(state)[0]; explore uniformly with probability epsilon, else a "
                   "best candidate, ties at random",
         passed=f"(action, meta) drawn as by Alg. 14 on {n + 2} cases")
+
+
+_CONTAIN_HINTS = {
+    "no links": "every pair's node must link to the next pair's node: nodes that merely "
+                "exist do not make a chain",
+    "no entry": "the last node (or () for the empty set) must hold an entry of the history: "
+                "a chain that no history ended in is not contained",
+    "empty always": "the empty set is contained only when the node () holds an entry",
+}
+
+
+def _contains_variant(links: Links, ends: frozenset, S: Sequence[tuple[int, int]],
+                      mistake: str) -> bool:
+    """What a usual ``mistake`` of the containment test answers for ``S``."""
+    labels = list(S) or [EMPTY]
+    if mistake == "empty always" and not S:
+        return True
+    nodes = all(label in links for label in labels)
+    linked = all(labels[i + 1] in links.get(labels[i], ()) for i in range(len(labels) - 1))
+    return nodes and (mistake == "no links" or linked) and (mistake == "no entry"
+                                                             or labels[-1] in ends)
+
+
+def check_contains_fn(contains: Callable[[dict, set, list], object], n_cases: int = 20,
+                      seed: int = 0) -> Verdict:
+    """Exercise: write ``contains(graph, ends, S)``, the containment test of Sec. 3.2 / Alg. 9.
+
+    ``graph`` is a dict from node label to the set of labels it links to (as in
+    :func:`check_add_state_diff`); ``ends`` is the set of labels whose node holds an entry of
+    the history asked about; ``S`` is a difference set (pairs sorted by variable). ``S`` is
+    contained when every pair has a node, each pair's node links to the next pair's, and the
+    last node holds an entry (the node ``()`` for the empty set). Note what the rule accepts:
+    the tail of a stored chain whose last node holds the entry. The reference is
+    :meth:`fest.structures.diff_graph.DifferenceGraph.find` on ``n_cases`` seeded random
+    graphs, each asked about the sets it stores, their tails and random sets.
+
+    Raises
+    ------
+    InvalidSettingsError
+        If ``n_cases`` is not an integer >= 1.
+
+    Examples
+    --------
+    >>> def contains(graph, ends, S):
+    ...     labels = list(S) or [()]
+    ...     return (all(x in graph for x in labels)
+    ...             and all(labels[i + 1] in graph[labels[i]] for i in range(len(labels) - 1))
+    ...             and labels[-1] in ends)
+    >>> check_contains_fn(contains)
+    [correct] containment test: Sec. 3.2's rule on 20 graphs (every stored set, its tails and ...
+    >>> check_contains_fn(lambda graph, ends, S: True).passed
+    False
+    """
+    n = check_int("n_cases", n_cases, minimum=1)
+    rng = np.random.default_rng(seed)
+    cases = []
+    for k in range(n):
+        g = DifferenceGraph()
+        stored = [_random_set(rng) for _ in range(int(rng.integers(1, 5)))]
+        for S in stored:
+            g.add(S, link=0, R=0.0)
+        links = _graph_links(g)
+        ends = frozenset(node.label for node, entry in g.entries() if entry.link == 0)
+        asked = {S[i:] for S in stored for i in range(len(S) + 1)} | {
+            _random_set(rng) for _ in range(4)}
+        for S in sorted(asked):
+            args = ({key: set(v) for key, v in links.items()}, set(ends), list(S))
+            cases.append(Case(f"random graph {k + 1}, S = {list(S)}", args,
+                              g.find(S, link=0) is not None,
+                              {hint: _contains_variant(links, ends, S, key)
+                               for key, hint in _CONTAIN_HINTS.items()}))
+    return check_function(
+        "containment test", contains, cases,
+        usage="call it as contains(graph, ends, S) and return True or False",
+        read=_read_bool, what="the answer of the containment test",
+        otherwise="every pair has a node, each links to the next pair, and the last node "
+                  "(() for the empty set) holds an entry",
+        passed=f"Sec. 3.2's rule on {n} graphs (every stored set, its tails and random sets)")
+
+
+def _read_bool(out: object, case: Case) -> bool:
+    if not isinstance(out, (bool, np.bool_)):
+        raise ValueError(f"expected True or False, got {out!r}")
+    return bool(out)
