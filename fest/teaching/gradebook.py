@@ -187,9 +187,14 @@ def check_notebook(path: Path, timeout: int = 120,
     with tempfile.TemporaryDirectory(prefix="fest-kernel-") as sockets:
         km = KernelManager(kernel_name="python3", transport="ipc",
                            ip=os.path.join(sockets, "kernel"))
-        NotebookClient(copy, km=km, timeout=timeout, allow_errors=True,
-                       interrupt_on_timeout=True, record_timing=False,
-                       resources={"metadata": {"path": str(path.resolve().parent)}}).execute()
+        try:
+            NotebookClient(copy, km=km, timeout=timeout, allow_errors=True,
+                           interrupt_on_timeout=True, record_timing=False,
+                           resources={"metadata": {"path": str(path.resolve().parent)}}
+                           ).execute()
+        finally:   # a client given its kernel manager leaves the kernel running
+            if km.has_kernel:
+                km.shutdown_kernel(now=True)
     outputs = dict(zip(run, (cell.outputs for cell in copy.cells), strict=True))
     results = []
     for number, cell in enumerate(exercises, start=1):
