@@ -41,6 +41,11 @@ _README_LINK = re.compile(r"\((\.\./)?README\.md(#[^)]*)?\)")
 _PAGE_LINK = re.compile(r"\]\((?![a-z]+:)([^)\s#]+)\.(md|ipynb)(#[^)\s]*)?\)")
 
 
+def _to_index(text: str) -> str:
+    """``text`` with its links to README.md pointing to the home page, index.md."""
+    return _README_LINK.sub(lambda m: f"({m[1] or ''}index.md{m[2] or ''})", text)
+
+
 def _html_link(match: re.Match) -> str:
     return f"]({match[1]}.html{match[3] or ''})"
 
@@ -60,12 +65,11 @@ def stage(folder: Path) -> list[Path]:
         for cell in nb["cells"]:
             if cell["cell_type"] == "markdown":   # mkdocs does not rewrite links in notebooks
                 text = "".join(cell["source"])
-                cell["source"] = _PAGE_LINK.sub(_html_link, _README_LINK.sub(
-                    lambda m: f"({m[1] or ''}index.md{m[2] or ''})", text))
+                cell["source"] = _PAGE_LINK.sub(_html_link, _to_index(text))
         (folder / "notebooks" / path.name).write_text(json.dumps(nb), encoding="utf-8")
     for page in folder.rglob("*.md"):
         text = page.read_text(encoding="utf-8")
-        fixed = _README_LINK.sub(lambda m: f"({m[1] or ''}index.md{m[2] or ''})", text)
+        fixed = _to_index(text)
         if fixed != text:
             page.write_text(fixed, encoding="utf-8")
     return [Path("notebooks") / p.name for p in notebooks]

@@ -445,7 +445,7 @@ def structured_value_iteration(fmdp: FactoredMDP, theta: float = 1e-8,
             converged = True
             break
     Q = backup.all_q(V)
-    policy = forest.apply(lambda done, *q: () if done else _best(q, tie), [backup.terminal, *Q])
+    policy = forest.apply(lambda done, *q: () if done else _best(q, tie), [backup.mask, *Q])
     return backup.solution(V, policy, Q, len(deltas), converged, deltas)
 
 
@@ -526,7 +526,7 @@ def structured_policy_iteration(fmdp: FactoredMDP, theta: float = 1e-10,
         deltas.append(float(first))
         Q = backup.all_q(V)
         improved = forest.apply(lambda done, a, *q: a if done else _improve(a, q, tie),
-                                [backup.terminal, pi, *Q])
+                                [backup.mask, pi, *Q])
         if improved is pi:
             return backup.solution(V, _policy_sets(backup, pi), Q, rounds, True, deltas)
         pi = improved
@@ -538,15 +538,15 @@ def structured_policy_iteration(fmdp: FactoredMDP, theta: float = 1e-10,
 class _Backup:
     """The Bellman backup of one model on ordered trees: CPTs, regressed rewards, the mask.
 
-    ``terminal`` (the mask) is true on terminal states and on combinations that are not
-    states: Q is 0 there and the policy has no action.
+    ``mask`` is true on terminal states and on combinations that are not states: Q is 0
+    there and the policy has no action.
     """
 
     def __init__(self, fmdp: FactoredMDP, terminal: Tree, valid: Tree, tolerance: float) -> None:
         self.fmdp = fmdp
         self.forest = forest = Forest(fmdp.variables, digits_of(tolerance))
         self.gamma = fmdp.gamma
-        self.terminal = forest.apply(lambda done, ok: done or not ok,
+        self.mask = forest.apply(lambda done, ok: done or not ok,
                                      [forest.from_tree(terminal, _bool),
                                       forest.from_tree(valid, _bool)])
         self._cpts: dict[tuple[int, int], Node] = {}
@@ -585,7 +585,7 @@ class _Backup:
         gamma, forest = self.gamma, self.forest
         future = forest.regress(Vp, lambda i: self.cpt(a, i))
         return forest.apply(lambda done, r, v: 0.0 if done else r + gamma * v,
-                            [self.terminal, self.reward(a), future])
+                            [self.mask, self.reward(a), future])
 
     def all_q(self, V: Node) -> list[Node]:
         Vp = self.forest.prime(V)
@@ -625,7 +625,7 @@ class _Backup:
 
 
 def _policy_sets(backup: _Backup, pi: Node) -> Node:
-    return backup.forest.apply(lambda done, a: () if done else (a,), [backup.terminal, pi])
+    return backup.forest.apply(lambda done, a: () if done else (a,), [backup.mask, pi])
 
 
 def _best(q: Sequence[float], tie: float) -> tuple[int, ...]:

@@ -35,7 +35,7 @@ import ast
 import nbformat
 
 from fest.errors import InvalidNotebookError
-from fest.teaching.classroom import exercise_cells, student_source
+from fest.teaching.classroom import exercise_cells, is_exercise_cell, student_source
 
 __all__ = ["HIDDEN_ASSERT", "annotate"]
 
@@ -135,7 +135,7 @@ def annotate(nb: nbformat.NotebookNode, name: str = "notebook") -> nbformat.Note
         cut = _split_point(lines) if cell.cell_type == "code" else None
         rest = nbformat.v4.new_code_cell("\n".join(lines[cut:]) if cut is not None else "",
                                          metadata=dict(cell.metadata))
-        if cut is None or not exercise_cells(nbformat.v4.new_notebook(cells=[rest])):
+        if cut is None or not is_exercise_cell(rest):
             cells.append(cell)
             origin.append(number)
             continue

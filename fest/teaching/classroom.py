@@ -43,6 +43,7 @@ __all__ = [
     "clean_metadata",
     "exercise_cells",
     "export",
+    "is_exercise_cell",
     "notebook_paths",
     "read_notebook",
     "student_notebook",
@@ -344,5 +345,9 @@ def exercise_cells(nb: nbformat.NotebookNode) -> list[int]:
     >>> exercise_cells(nb)
     [3]
     """
-    return [i for i, cell in enumerate(nb.cells)
-            if cell.cell_type == "code" and _CHECK_CALL.search(cell.source)]
+    return [i for i, cell in enumerate(nb.cells) if is_exercise_cell(cell)]
+
+
+def is_exercise_cell(cell: nbformat.NotebookNode) -> bool:
+    """True for a code cell that calls a ``check_*`` function (see :func:`exercise_cells`)."""
+    return cell.cell_type == "code" and _CHECK_CALL.search(cell.source) is not None

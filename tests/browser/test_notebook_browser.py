@@ -36,7 +36,7 @@ from pathlib import Path
 
 import matplotlib
 import pytest
-from playwright.sync_api import Page, expect, sync_playwright
+from playwright.sync_api import Page, expect
 
 from fest.teaching.legibility import MIN_TEXT_PX, check_legibility
 
@@ -142,46 +142,38 @@ def _run_all_cells(page: Page) -> None:
     page.locator(".lm-Menu-itemLabel", has_text=re.compile(r"^Run All Cells$")).click()
 
 
-def test_slider_redraws_the_figure(server: Server) -> None:
+def test_slider_redraws_the_figure(server: Server, page: Page) -> None:
     expect.set_options(timeout=PAGE_TIMEOUT * 1000)
-    with sync_playwright() as playwright:
-        browser = playwright.chromium.launch(
-            executable_path=shutil.which("chromium"), headless=True,
-            args=["--no-sandbox", "--disable-dev-shm-usage", "--disable-gpu"])
-        try:
-            page = browser.new_page(viewport={"width": 1400, "height": 1000})
-            page.set_default_timeout(PAGE_TIMEOUT * 1000)
-            page.goto(f"{server.url}?token={server.token}")
-            # the toolbar's indicator is idle before a kernel exists: wait on the status bar
-            expect(page.locator(".jp-StatusBar-TextItem",
-                                has_text=re.compile(r"ipykernel.*\| Idle"))).to_be_visible()
-            _run_all_cells(page)
+    page.set_default_timeout(PAGE_TIMEOUT * 1000)
+    page.goto(f"{server.url}?token={server.token}")
+    # the toolbar's indicator is idle before a kernel exists: wait on the status bar
+    expect(page.locator(".jp-StatusBar-TextItem",
+                        has_text=re.compile(r"ipykernel.*\| Idle"))).to_be_visible()
+    _run_all_cells(page)
 
-            slider = page.locator(".widget-slider", has=page.locator(
-                ".widget-label", has_text=re.compile(f"^{SLIDER_LABEL}$"))).first
-            cell = page.locator(".jp-CodeCell", has=slider)
-            handle = slider.locator(".noUi-handle")
-            readout = slider.locator(".widget-readout")
-            image = cell.locator(".widget-output img").first
-            expect(image).to_have_attribute("src", re.compile(r"^data:image/png;base64,"))
-            before_src, before_value = image.get_attribute("src"), readout.text_content()
+    slider = page.locator(".widget-slider", has=page.locator(
+        ".widget-label", has_text=re.compile(f"^{SLIDER_LABEL}$"))).first
+    cell = page.locator(".jp-CodeCell", has=slider)
+    handle = slider.locator(".noUi-handle")
+    readout = slider.locator(".widget-readout")
+    image = cell.locator(".widget-output img").first
+    expect(image).to_have_attribute("src", re.compile(r"^data:image/png;base64,"))
+    before_src, before_value = image.get_attribute("src"), readout.text_content()
 
-            handle.click()
-            at_max = handle.get_attribute("aria-valuenow") == handle.get_attribute("aria-valuemax")
-            page.keyboard.press("ArrowLeft" if at_max else "ArrowRight")
-            expect(readout).not_to_have_text(before_value or "")
-            expect(image).to_have_attribute("src", re.compile(r"^data:image/png;base64,"))
-            expect(image).not_to_have_attribute("src", before_src or "")
+    handle.click()
+    at_max = handle.get_attribute("aria-valuenow") == handle.get_attribute("aria-valuemax")
+    page.keyboard.press("ArrowLeft" if at_max else "ArrowRight")
+    expect(readout).not_to_have_text(before_value or "")
+    expect(image).to_have_attribute("src", re.compile(r"^data:image/png;base64,"))
+    expect(image).not_to_have_attribute("src", before_src or "")
 
-            # the drawing is shown at a width where its labels meet the legibility rule
-            natural, shown = image.evaluate(
-                "img => [img.naturalWidth, img.getBoundingClientRect().width]")
-            report = check_legibility(_explorer_figure(_notebook(), int(readout.text_content())),
-                                      dpi=100, cell_width_px=float("inf"))
-            assert natural > 0 and shown > 0
-            displayed = report.min_text_px * min(1.0, shown / natural)
-            assert displayed >= MIN_TEXT_PX, (
-                f"labels {displayed:.1f} px high: the {natural} px wide drawing is shown "
-                f"{shown:.0f} px wide ({report})")
-        finally:
-            browser.close()
+    # the drawing is shown at a width where its labels meet the legibility rule
+    natural, shown = image.evaluate(
+        "img => [img.naturalWidth, img.getBoundingClientRect().width]")
+    report = check_legibility(_explorer_figure(_notebook(), int(readout.text_content())),
+                              dpi=100, cell_width_px=float("inf"))
+    assert natural > 0 and shown > 0
+    displayed = report.min_text_px * min(1.0, shown / natural)
+    assert displayed >= MIN_TEXT_PX, (
+        f"labels {displayed:.1f} px high: the {natural} px wide drawing is shown "
+        f"{shown:.0f} px wide ({report})")

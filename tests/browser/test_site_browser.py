@@ -9,13 +9,12 @@ its structure drawings, each loaded (a natural size) and displayed at a readable
 from __future__ import annotations
 
 import re
-import shutil
 import sys
 import urllib.parse
 from pathlib import Path
 
 import pytest
-from playwright.sync_api import Page, sync_playwright
+from playwright.sync_api import Page
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tools"))
@@ -37,38 +36,31 @@ def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return build_site.build(tmp_path_factory.mktemp("site") / "site").parent
 
 
-def test_home_page_shows_the_overview_figure_and_notebook_pages_their_drawings(site: Path) -> None:
-    with sync_playwright() as playwright:
-        browser = playwright.chromium.launch(
-            executable_path=shutil.which("chromium"), headless=True,
-            args=["--no-sandbox", "--disable-dev-shm-usage", "--disable-gpu"])
-        try:
-            page = browser.new_page(viewport={"width": 1400, "height": 1000})
-            page.goto((site / "index.html").as_uri())
-            page.wait_for_load_state("load")
-            home = _images(page)
-            overview = [i for i in home if i["src"].endswith("overview.png")]
-            assert overview, home
-            assert overview[0]["natural"] > 0 and overview[0]["shown"] >= MIN_WIDTH, overview
-            page.goto((site / "notebooks" / "06_decision_trees_and_difference_graphs.html")
-                      .as_uri())
-            page.wait_for_load_state("load")
-            drawings = _images(page)
-            assert len(drawings) >= 3, drawings
-            assert all(i["natural"] > 0 for i in drawings), drawings     # every image loaded
-            assert max(i["shown"] for i in drawings) >= MIN_WIDTH, drawings
-            assert page.get_by_text("difference graph").first.is_visible()
-        finally:
-            browser.close()
+def test_home_page_shows_the_overview_figure_and_notebook_pages_their_drawings(
+        site: Path, page: Page) -> None:
+    page.goto((site / "index.html").as_uri())
+    page.wait_for_load_state("load")
+    home = _images(page)
+    overview = [i for i in home if i["src"].endswith("overview.png")]
+    assert overview, home
+    assert overview[0]["natural"] > 0 and overview[0]["shown"] >= MIN_WIDTH, overview
+    page.goto((site / "notebooks" / "06_decision_trees_and_difference_graphs.html")
+              .as_uri())
+    page.wait_for_load_state("load")
+    drawings = _images(page)
+    assert len(drawings) >= 3, drawings
+    assert all(i["natural"] > 0 for i in drawings), drawings     # every image loaded
+    assert max(i["shown"] for i in drawings) >= MIN_WIDTH, drawings
+    assert page.get_by_text("difference graph").first.is_visible()
 
 
 def test_every_relative_link_of_every_page_has_its_target(site: Path) -> None:
     """Links between pages (notebook markdown included) point to files the site has."""
     broken = []
-    for page in sorted(p for p in site.rglob("*.html") if p.name != "404.html"):  # a server's
-        for href in re.findall(r'href="([^"#]+)(?:#[^"]*)?"', page.read_text(encoding="utf-8")):
+    for html in sorted(p for p in site.rglob("*.html") if p.name != "404.html"):  # a server's
+        for href in re.findall(r'href="([^"#]+)(?:#[^"]*)?"', html.read_text(encoding="utf-8")):
             if re.match(r"[a-z]+:|/", href):        # a URL or a server path: not a page link
                 continue
-            if not (page.parent / urllib.parse.unquote(href)).exists():
-                broken.append(f"{page.relative_to(site)} -> {href}")
+            if not (html.parent / urllib.parse.unquote(href)).exists():
+                broken.append(f"{html.relative_to(site)} -> {href}")
     assert not broken, broken[:20]
