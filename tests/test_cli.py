@@ -192,7 +192,7 @@ def test_run_writes_the_table_of_experiments_run(tmp_path: Path,
     assert written.equals(_numbers(expected).astype(written.dtypes.to_dict()))
     printed = capsys.readouterr().out.splitlines()
     assert printed[0].startswith("fest run: est on coffee, reading working")
-    assert printed[0].endswith("2 runs x 3 episodes, seed 5")
+    assert printed[0].endswith("2 runs x 3 episodes, seed 5, paired")
     assert printed[-2].startswith("summary: mean steps") and printed[-1] == f"wrote {out}"
     # one line per episode: its mean steps over the runs, computed here by hand
     for episode, line in zip((1, 2, 3), printed[4:7], strict=True):

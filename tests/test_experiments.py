@@ -192,6 +192,67 @@ def test_results_under_other_settings_are_never_mixed(tmp_path):
     assert Job("coffee", "q", runs=1, episodes=3).reading == "literal"
 
 
+# --- pairing and bytes -------------------------------------------------------------------
+
+@pytest.mark.parametrize("domain", ["taxi-loc", "taxi"])
+@pytest.mark.parametrize("reading", ["working", "literal"])
+def test_paired_est_and_fest_take_identical_steps(domain, reading):
+    """Same streams: on taxi the two structures propose the same sequences, so every episode
+    of run i has the same length and return for EST and factored-EST (the thesis' tree
+    store). Under the literal reading taxi episodes hit the cap, so the returns tell them
+    apart."""
+    s = READINGS[reading].replace(max_steps=500)
+    est = run(domain, "est", runs=4, episodes=8, seed=3, settings=s, progress=False)
+    fest_ = run(domain, "fest", runs=4, episodes=8, seed=3, settings=s, progress=False)
+    unpaired = run(domain, "fest", runs=4, episodes=8, seed=3, settings=s, progress=False,
+                   pairing="unpaired")
+    for column in ("steps", "reward"):
+        assert est[column].tolist() == fest_[column].tolist()
+    assert unpaired["reward"].tolist() != est["reward"].tolist()
+
+
+def test_paired_methods_share_the_first_episode_and_unpaired_ones_do_not():
+    """Episode 1 runs with an empty tree, so a paired EST run repeats Q-learning's episode."""
+    s = READINGS["working"]
+    q = run("room", "q", runs=5, episodes=1, seed=2, settings=s, progress=False)
+    est = run("room", "est", runs=5, episodes=1, seed=2, settings=s, progress=False)
+    assert q["steps"].tolist() == est["steps"].tolist()
+    est_u = run("room", "est", runs=5, episodes=1, seed=2, settings=s, progress=False,
+                pairing="unpaired")
+    assert est_u["steps"].tolist() != q["steps"].tolist()
+    with pytest.raises(InvalidSettingsError, match="pairing"):
+        run("room", "q", runs=1, episodes=1, seed=0, pairing="both")
+
+
+def test_measure_bytes_records_the_deep_bytes_after_each_episode():
+    s = READINGS["working"]
+    rows, learner = run_one("taxi", "fest", run=0, episodes=3, seed=0, settings=s,
+                            measure_bytes=True)
+    detail = learner.structure.size(detail=True, memory=True)
+    # deep bytes count Python objects, some of them shared with the process (small ints,
+    # cached tuples): a few dozen bytes of hundreds of thousands vary with the process' past
+    assert rows["tree_bytes"].iloc[-1] == pytest.approx(detail["bytes"], rel=1e-3)
+    assert (rows["tree_bytes"] > rows["tree_size"]).all()  # a unit takes more than a byte
+    plain, _ = run_one("taxi", "fest", run=0, episodes=3, seed=0, settings=s)
+    assert (plain["tree_bytes"] == 0).all()
+    assert numbers(plain.drop(columns="tree_bytes")).equals(
+        numbers(rows.drop(columns="tree_bytes")))
+    q, _ = run_one("taxi", "q", run=0, episodes=2, seed=0, settings=s, measure_bytes=True)
+    assert (q["tree_bytes"] == 0).all()
+
+
+def test_pairing_and_bytes_are_part_of_a_run_identity(tmp_path):
+    job = Job("coffee", "est", runs=1, episodes=2, reading="mine")
+    sweep([job], executor=SerialExecutor(), out=tmp_path, progress=False)
+    for other, name in [(dict(pairing="unpaired"), "pairing"),
+                        (dict(measure_bytes=True), "measure_bytes")]:
+        with pytest.raises(ResultsError, match=f"different {name}"):
+            sweep([Job("coffee", "est", runs=1, episodes=2, reading="mine", **other)],
+                  executor=SerialExecutor(), out=tmp_path, progress=False)
+    with pytest.raises(InvalidSettingsError, match="pairing"):
+        Job("coffee", "est", runs=1, episodes=2, pairing="no")
+
+
 def test_code_change_is_refused_redone_or_kept(tmp_path, monkeypatch):
     job = Job("example", "est", runs=1, episodes=3)
     sweep([job], executor=SerialExecutor(), out=tmp_path, progress=False)
@@ -218,7 +279,7 @@ def test_run_files_detect_corruption(tmp_path):
     path.write_text(json.dumps(record))
     with pytest.raises(ResultsError, match="checksum"):
         read_run(path)
-    path.write_text("{\"format\": \"fest-run/1\", \"job\"")
+    path.write_text("{\"format\": \"fest-run/2\", \"job\"")
     with pytest.raises(ResultsError, match="corrupt"):
         load_results(tmp_path)
     with pytest.raises(ResultsError, match="columns"):

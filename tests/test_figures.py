@@ -276,10 +276,15 @@ def test_the_claims_picture_is_a_legible_grid_of_verdicts() -> None:
     ax = fig.axes[0]
     texts = [t.get_text() for t in ax.texts]
     # one name-and-verdict per claim, the measured numbers in the domain's cell
-    assert "steps-taxi-room\nholds" in texts
-    assert "Q - EST = 331 [328, 333]\nQ - F-EST = 331 [328, 333]" in texts  # room's cell
-    assert "Q - HEXQ = 71.4 [66.5, 76.2]" in texts  # taxi-loc's, from its figure 4.21
+    working = claims[claims.reading == "working"].set_index("claim")
+    assert f"steps-taxi-room\n{working.loc['steps-taxi-room', 'verdict']}" in texts
+    room = [part.removeprefix("room: ").replace("Q-learning", "Q").replace("factored-EST", "F-EST")
+            for part in working.loc["steps-taxi-room", "measured"].split("; ")
+            if part.startswith("room: ")]
+    assert "\n".join(room) in texts  # room's cell holds room's two parts
+    hexq = working.loc["hexq-better-than-q", "measured"].removeprefix("taxi-loc: ")
+    assert hexq.replace("Q-learning", "Q") in texts  # taxi-loc's, from its figure 4.21
     fills = {matplotlib.colors.to_hex(p.get_facecolor()) for p in ax.patches}
-    assert {VERDICT_COLOURS[v] for v in ("holds", "partly", "does not hold")} <= fills
-    with pytest.raises(InvalidSettingsError, match="no claims under reading 'literal'"):
-        draw_claims(claims, "literal")
+    assert {VERDICT_COLOURS[v] for v in set(working["verdict"])} <= fills
+    with pytest.raises(InvalidSettingsError, match="no claims under reading 'nosuch'"):
+        draw_claims(claims, "nosuch")

@@ -224,8 +224,10 @@ def test_claims_table_has_a_verdict_per_claim_and_reading() -> None:
     again = C.evaluate_claims(results)  # seeded: same table
     pd.testing.assert_frame_equal(claims, again)
     text = C.claims_markdown(claims, "# header")
-    rows = [line for line in text.splitlines() if line.startswith("| `")]
+    section = text.split("## The claims")[1].split("\n## ")[0]
+    rows = [line for line in section.splitlines() if line.startswith("| `")]
     assert len(rows) == len(C.CLAIMS)
+    assert text.index("## Summary") < text.index("## The claims")
     header = next(line for line in text.splitlines() if line.startswith("| claim"))
     assert "verdict (literal)" in header and "verdict (working)" in header
     steps = next(r for r in rows if "`steps-taxi-room`" in r)
@@ -292,3 +294,160 @@ def test_quick_never_writes_into_full(tmp_path, monkeypatch, capsys) -> None:
     assert R.main(_args("--quick", "--domains", "coffee", "--from-results")) == 0
     assert (full / "sentinel").read_text() == "full results"
     assert not (tmp_path / "docs").exists()
+
+
+# --- paired runs, changed rules, new claims, bytes, why ----------------------------------------
+
+
+def test_paired_intervals_match_brute_force_and_cancel_shared_luck() -> None:
+    rng = np.random.default_rng(3)
+    luck = rng.normal(0, 10, 200)  # shared by both members of a pair
+    a, b = 50 + luck + rng.normal(0, 1, 200), 49 + luck + rng.normal(0, 1, 200)
+    paired = S.paired_diff_ci(a, b, np.random.default_rng(0))
+    picks = np.random.default_rng(0).integers(0, 200, size=(S.N_BOOT, 200))
+    assert (paired.low, paired.high) == pytest.approx(
+        tuple(np.percentile((a - b)[picks].mean(axis=1), [2.5, 97.5])))
+    unpaired = S.diff_ci(a, b, np.random.default_rng(0))
+    assert paired.low > 0 > unpaired.low  # the shared luck hides the difference unpaired
+    ratio = S.paired_ratio_ci(a, b, np.random.default_rng(0))
+    both = np.random.default_rng(0).integers(0, 200, size=(S.N_BOOT, 200))
+    assert (ratio.low, ratio.high) == pytest.approx(tuple(np.percentile(
+        a[both].mean(axis=1) / b[both].mean(axis=1), [2.5, 97.5])))
+    with pytest.raises(InvalidSettingsError, match="equal lengths"):
+        S.paired_diff_ci(a, b[:-1], np.random.default_rng(0))
+
+
+def _row(claims: pd.DataFrame, claim_id: str) -> pd.Series:
+    return claims[claims["claim"] == claim_id].iloc[0]
+
+
+def test_claims_compare_paired_runs_run_by_run() -> None:
+    """Runs with shared luck: a small, consistent difference holds paired, not unpaired."""
+    luck = np.random.default_rng(5).normal(0, 30, (RUNS, 1)) + np.zeros((RUNS, EPISODES))
+    results = table({(d, m): {"steps": 100 + luck + (3 if m == "q" else 0)}
+                     for d in ("taxi", "room") for m in ("q", "est", "fest")})
+    row = _row(C.evaluate_claims(results, [c for c in C.CLAIMS if c.id == "steps-taxi-room"]),
+               "steps-taxi-room")
+    assert row["verdict"] == "holds" and row["previous_verdict"] == "does not hold"
+    assert "paired" in row["rule"] and "separately" in row["previous_rule"]
+
+
+def test_first_significant_drop_and_the_pruning_claims() -> None:
+    episodes = np.arange(1, EPISODES + 1)
+    early = np.where(episodes <= 3, 1000.0, 600.0)   # drops at episode 4
+    late = np.where(episodes <= 8, 1000.0, 600.0)    # drops at episode 9
+    assert C.first_drop(early[None])[0] == 4 and C.first_drop(late[None])[0] == 9
+    wiggle = early.copy()
+    wiggle[1] = 995.0  # a 0.5% dip is not a drop
+    assert C.first_drop(wiggle[None])[0] == 4 and C.first_drop(wiggle[None], depth=0)[0] == 2
+    mixed = table({("taxi", "est"): {"tree_size": late}, ("taxi", "fest"): {"tree_size": early},
+                   ("room", "est"): {"tree_size": early}, ("room", "fest"): {"tree_size": early}})
+    assert verdict("pruning-drop-before-5th", mixed) == "partly"  # taxi EST drops at 9
+    assert verdict("est-prunes-later", mixed) == "holds"  # taxi: 9 against 4
+    swapped = table({("taxi", "est"): {"tree_size": early},
+                     ("taxi", "fest"): {"tree_size": late}})
+    assert verdict("est-prunes-later", swapped) == "does not hold"
+    growing = table({("taxi", m): {"tree_size": 100.0 * episodes} for m in ("est", "fest")})
+    assert verdict("est-prunes-later", growing) == "not measured"  # neither ever drops
+
+
+def test_stability_is_the_largest_change_and_the_previous_rule_is_shown() -> None:
+    """A 15% drop from episode 5 to 6, flat otherwise: the mean relative change over 45
+    episodes is small (the previous rule holds), the largest one is not."""
+    episodes = np.arange(1, 51)
+    sizes = np.where(episodes <= 5, 1000.0, 850.0)
+    results = table({("taxi", "fest"): {"tree_size": sizes}}, episodes=50)
+    row = _row(C.evaluate_claims(results, [c for c in C.CLAIMS
+                                           if c.id == "taxi-fest-stable-by-5th"]),
+               "taxi-fest-stable-by-5th")
+    assert row["verdict"] == "does not hold" and row["previous_verdict"] == "holds"
+    assert "at episode 6" in row["measured"]
+
+
+def test_time_follows_size_only_where_size_varies() -> None:
+    episodes = np.arange(1, EPISODES + 1, dtype=float)
+    flat = np.where(episodes == 1, 5000.0, 100.0)  # only episode 1 differs
+    results = table({(d, m): {"tree_size": flat, "update_seconds": flat * 1e-5}
+                     for d in ("coffee", "taxi", "room") for m in ("est", "fest")})
+    row = _row(C.evaluate_claims(results, [c for c in C.CLAIMS
+                                           if c.id == "update-time-follows-size"]),
+               "update-time-follows-size")
+    assert row["verdict"] == "not measured" and "size flat" in row["measured"]
+    assert row["previous_verdict"] == "holds"  # episode 1 alone made r = 1
+
+
+def _threshold_table(sizes: dict, reading: str = "working") -> pd.DataFrame:
+    parts = [table({(d, m): {"tree_size": v} for d in ("taxi", "room") for m in ("est", "fest")},
+                   reading=P.threshold_label(reading, factor), seed=k)
+             for k, (factor, v) in enumerate(sizes.items())]
+    return pd.concat(parts, ignore_index=True)
+
+
+def test_threshold_claims() -> None:
+    episodes = np.arange(1, EPISODES + 1)
+    steady = 1000.0 * 0.98 ** episodes                     # a little pruning every episode
+    sharp = np.where(episodes % 5 == 0, 600.0, 1500.0)     # big sudden drops
+    ordered = _threshold_table({0.1: sharp, 1.0: sharp * 0.8, 10.0: steady * 0.5})
+    claims = C.evaluate_claims(ordered, [c for c in C.CLAIMS if "threshold" in c.id])
+    assert list(claims["reading"]) == ["working", "working"]  # scaled readings not decided
+    assert set(claims["verdict"]) == {"holds"}
+    reversed_ = _threshold_table({0.1: steady * 0.5, 1.0: sharp * 0.8, 10.0: sharp})
+    claims = C.evaluate_claims(reversed_, [c for c in C.CLAIMS if "threshold" in c.id])
+    assert set(claims["verdict"]) == {"does not hold"}
+    plain = C.evaluate_claims(table({("taxi", "est"): {}}),
+                              [c for c in C.CLAIMS if "threshold" in c.id])
+    assert set(plain["verdict"]) == {"not measured"}
+
+
+def test_memory_claims_have_a_bytes_twin() -> None:
+    units = table({(d, m): {"tree_size": 300.0 if m == "est" else 200.0}
+                   for d in ("coffee", "taxi", "room") for m in ("est", "fest")})
+    twin = [c for c in C.CLAIMS if c.id in ("fest-less-memory", "fest-less-memory-bytes")]
+    claims = C.evaluate_claims(units, twin).set_index("claim")
+    assert claims.loc["fest-less-memory", "verdict"] == "holds"
+    assert claims.loc["fest-less-memory-bytes", "verdict"] == "not measured"  # not recorded
+    measured = units.assign(tree_bytes=np.where(units["method"] == "est", 100.0, 300.0)
+                            * units["tree_size"])
+    claims = C.evaluate_claims(measured, twin).set_index("claim")
+    assert claims.loc["fest-less-memory-bytes", "verdict"] == "does not hold"
+    assert "Bytes per unit" in claims.loc["fest-less-memory-bytes", "why"]
+    ids = [c.id for c in C.CLAIMS]
+    for claim in ("coffee-fest-smaller", "fest-larger-early", "fest-smaller-after-pruning",
+                  "taxi-sizes-similar-after-15", "fest-less-memory"):
+        assert ids.index(f"{claim}-bytes") == ids.index(claim) + 1
+
+
+def test_the_coffee_tie_by_hand() -> None:
+    """gamma 0.9, delivery succeeds with 0.8: wet 0.9^3 x 0.72 / 0.82, dry 0.9^4 x 0.8 / 0.82."""
+    from fest.experiments.explanations import coffee_plans
+
+    umbrella, wet = coffee_plans()
+    assert umbrella.value == pytest.approx(0.9 ** 4 * 0.8 / 0.82, abs=1e-9)
+    assert wet.value == pytest.approx(0.9 ** 3 * 0.9 * 0.8 / 0.82, abs=1e-9)
+    assert (umbrella.steps, wet.steps) == pytest.approx((4 + 1 / 0.8, 3 + 1 / 0.8))
+    assert (umbrella.reward, wet.reward) == pytest.approx((1.0, 0.9))
+    dry = table({(("coffee", m)): {"reward": 1.0, "steps": 5.0} for m in ("q", "est", "fest")})
+    row = _row(C.evaluate_claims(dry, [c for c in C.CLAIMS if c.id == "coffee-est-gets-wet"]),
+               "coffee-est-gets-wet")
+    assert row["verdict"] == "does not hold" and f"{wet.reward_per_step:.3f}" in row["why"]
+    text = C.claims_markdown(C.evaluate_claims(dry), "# h", figures="../figs")
+    assert "## Why a claim does not hold (fully)" in text and "## Rules that changed" in text
+    assert "](../figs/fig4.12_reward_per_step_coffee.png)" in text
+
+
+def test_why_names_the_once_per_episode_decay_of_the_literal_reading() -> None:
+    """Decay once per episode: an edge needs 90 decays (0.95 to below 0.01), a tuple 459."""
+    from fest.experiments.explanations import decays_to_prune
+
+    assert decays_to_prune(0.95, 0.01) == 90 and 0.95 ** 89 >= 0.01 > 0.95 ** 90
+    growing = np.arange(1, EPISODES + 1) * 100.0
+    results = table({(d, m): {"tree_size": growing} for d in ("taxi", "room")
+                     for m in ("est", "fest")}, reading="literal")
+    claims = C.evaluate_claims(results, [c for c in C.CLAIMS
+                                         if c.id in ("pruning-drop-before-5th",
+                                                     "pruning-follows-thresholds")])
+    for row in claims.itertuples():
+        assert row.verdict != "holds" and "after 90 decays" in row.why
+    working = C.evaluate_claims(results.assign(reading="working"), [
+        c for c in C.CLAIMS if c.id == "pruning-drop-before-5th"])
+    assert "decays" not in working.iloc[0]["why"]  # the working reading decays per history

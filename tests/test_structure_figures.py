@@ -19,7 +19,11 @@ from tests.test_reproduce import table
 def test_first_near_optimal_by_hand():
     steps = np.array([[100, 19, 18, 15], [30, 20, 19, 40], [15, 90, 90, 90]])
     got = C.first_near_optimal(steps, 15)
-    assert got[0] == 3 and np.isnan(got[1]) and got[2] == 1
+    # episode 1 is not counted: the third run is near optimal only there
+    assert got[0] == 3 and np.isnan(got[1]) and np.isnan(got[2])
+    assert C.first_near_optimal(steps, 15, first=1)[2] == 1
+    assert C.approach_episode(got) == np.inf  # two of three never: the median is never
+    assert C.approach_episode(np.array([3.0, 2.0, np.nan])) == 3
 
 
 def test_measured_table_and_markdown():

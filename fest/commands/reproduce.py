@@ -12,6 +12,8 @@ count of claims per verdict and where the table was written.
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import json
 import os
 import tempfile
 import time
@@ -26,6 +28,7 @@ from fest.commands.base import count
 from fest.errors import InvalidSettingsError, UsageError
 from fest.experiments.claims import (
     CLAIMS,
+    VERDICT_MEANINGS,
     VERDICTS,
     claims_header,
     claims_markdown,
@@ -36,6 +39,7 @@ from fest.experiments.claims import (
 from fest.experiments.reproduction import (
     BASE_METHODS,
     CHAPTER4_DOMAINS,
+    META_FILE,
     NOTEBOOK_RESULTS,
     PLANS,
     REPRODUCE_DOMAINS,
@@ -50,23 +54,19 @@ from fest.experiments.reproduction import (
     run_jobs,
     save_results,
 )
+from fest.experiments.runs import PAIRINGS
+from fest.learning.agents import METHODS
 from fest.models.dp import solve_domain
 from fest.settings import READINGS
 from fest.teaching.figures import write_claims_picture, write_figures
 from fest.teaching.structure_figures import COMPARISON_METHODS, write_structure_figures
 from fest.teaching.summary import write_summary
+from fest.teaching.threshold_figures import write_thresholds_figure
 
-__all__ = ["THETA", "VERDICT_MEANINGS", "add_arguments", "main", "reproduce"]
+__all__ = ["THETA", "add_arguments", "main", "reproduce"]
 
 #: Stopping threshold of the value-iteration summary (also shown on its figure).
 THETA = 1e-8
-#: What each verdict word of the claims table means (printed with the summary).
-VERDICT_MEANINGS = {
-    "holds": "every case of the claim's rule holds",
-    "partly": "some cases hold, some do not",
-    "does not hold": "no case holds",
-    "not measured": "the rule could not be evaluated (not run, or every episode truncated)",
-}
 
 
 def _value_iteration_summary(domains: Sequence[str], out: Path) -> None:
@@ -87,7 +87,7 @@ def reproduce(plan: Plan, domains: Sequence[str] = CHAPTER4_DOMAINS,
               root: Path = Path("."), results_dir: Path | None = None,
               figures_dir: Path | None = None, from_results: bool = False,
               smooth: int | None = None, omit_first: bool = False,
-              progress: bool = False) -> pd.DataFrame:
+              progress: bool = False, methods: Sequence[str] | None = None) -> pd.DataFrame:
     """Run (or reload) the Chapter 4 experiments; write results, figures and claims.
 
     Parameters
@@ -108,6 +108,8 @@ def reproduce(plan: Plan, domains: Sequence[str] = CHAPTER4_DOMAINS,
         Leave episode 1 out of the figures, as the thesis does.
     progress : bool
         Progress bar of the sweep.
+    methods : sequence of str, optional
+        Run only these methods (:func:`plan_jobs`; default: all).
 
     Returns
     -------
@@ -128,8 +130,10 @@ def reproduce(plan: Plan, domains: Sequence[str] = CHAPTER4_DOMAINS,
     check_separate(size, [results_dir, figures_dir, paths["claims"]])
     if from_results:
         results = load_results(results_dir, size)
+        recorded = _meta(results_dir).get("pairing", "unpaired")  # older results: unpaired
+        plan = dataclasses.replace(plan, pairing=recorded)
     else:
-        jobs = plan_jobs(plan, domains, readings)
+        jobs = plan_jobs(plan, domains, readings, methods)
         if not jobs:
             print("no Chapter 4 domain selected: no learning experiments")
             return evaluate_claims(pd.DataFrame(columns=["reading"]), readings=[])
@@ -141,28 +145,51 @@ def reproduce(plan: Plan, domains: Sequence[str] = CHAPTER4_DOMAINS,
             results = run_jobs(jobs, results_dir / "runs", workers, progress)
         seconds = time.perf_counter() - started
         meta = {"size": size, "runs": plan.runs, "episodes": plan.episodes, "seed": plan.seed,
+                "pairing": plan.pairing,
                 "readings": {r: plan.settings(r).to_dict() for r in readings},
-                "domains": sorted({j.domain for j in jobs})}
+                "domains": sorted({j.domain for j in jobs}),
+                "methods": sorted({j.method for j in jobs}),
+                "experiments_seconds": round(seconds, 1)}
         print(f"wrote {save_results(results, results_dir, meta)} ({len(jobs)} jobs, "
               f"experiments wall time {seconds:.1f} s)")
+    everything, results = results, results[results["reading"].isin(readings)]
     figures = write_figures(results, figures_dir, smooth=smooth, omit_first=omit_first,
                             seed=plan.seed)
+    thresholds = write_thresholds_figure(everything, figures_dir)
+    figures += [thresholds] if thresholds is not None else []
     figures += write_structure_figures(results, figures_dir, seed=plan.seed)
     print(f"wrote {len(figures)} figures into {figures_dir}")
-    claims = evaluate_claims(results)
+    claims = evaluate_claims(everything, readings=[r for r in readings
+                                                   if r in set(results["reading"])],
+                             seed=plan.seed)
     names = list(dict.fromkeys(claims["reading"]))
     measured = measured_table(results, COMPARISON_METHODS, domains=STRUCTURE_DOMAINS)
     paths["claims"].parent.mkdir(parents=True, exist_ok=True)
     pictures = [write_claims_picture(claims, reading, figures_dir) for reading in names]
-    header = "\n\n".join([claims_header(plan, size, names), *(
+    seconds = _experiments_seconds(results_dir)
+    header = "\n\n".join([claims_header(plan, size, names, seconds), *(
         f"![the claims by domain, {reading} reading]"
         f"({Path(os.path.relpath(p, paths['claims'].parent)).as_posix()})"
         for reading, p in zip(names, pictures, strict=True))])
-    paths["claims"].write_text(claims_markdown(claims, header) + measured_markdown(measured),
-                               encoding="utf-8")
+    link = Path(os.path.relpath(figures_dir, paths["claims"].parent)).as_posix()
+    paths["claims"].write_text(claims_markdown(claims, header, link)
+                               + measured_markdown(measured), encoding="utf-8")
     claims.to_csv(results_dir / "claims.csv", index=False)
     print(f"wrote {paths['claims']}")
     return claims
+
+
+def _meta(results_dir: Path) -> dict:
+    """The ``meta.json`` of a results folder ({} if absent or unreadable)."""
+    try:
+        return json.loads((results_dir / META_FILE).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+
+
+def _experiments_seconds(results_dir: Path) -> float | None:
+    """The experiments' wall time recorded in ``meta.json`` (None if absent)."""
+    return _meta(results_dir).get("experiments_seconds")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -194,6 +221,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="cap max_steps of every reading (default: quick caps literal "
                              "at 300, full caps nothing)")
     parser.add_argument("--seed", type=count(0), default=0, help="master seed (0)")
+    parser.add_argument("--methods", nargs="+", metavar="M", choices=sorted(METHODS),
+                        help="run only these methods (default: every method of the plan)")
+    parser.add_argument("--pairing", choices=PAIRINGS, default="paired",
+                        help="paired: run i of every method shares its random streams "
+                             "(default); unpaired: each method its own")
     parser.add_argument("--workers", type=count(1), default=1, metavar="N",
                         help="worker processes of the sweep (1)")
     parser.add_argument("--smooth", type=count(1), metavar="W",
@@ -219,7 +251,7 @@ def _plan_of(args: argparse.Namespace) -> Plan:
         caps = dict.fromkeys(READINGS, args.max_steps)
     return Plan(runs=base.runs if args.runs is None else args.runs,
                 episodes=base.episodes if args.episodes is None else args.episodes,
-                seed=args.seed, max_steps=caps)
+                seed=args.seed, max_steps=caps, pairing=args.pairing)
 
 
 def _check_from_results(args: argparse.Namespace, results_dir: Path) -> None:
@@ -300,7 +332,7 @@ def main(args: argparse.Namespace) -> int:
     claims = reproduce(plan, args.domains, args.readings, workers=args.workers,
                        results_dir=results_dir, figures_dir=args.figures,
                        from_results=args.from_results, smooth=args.smooth,
-                       omit_first=args.omit_first, progress=True)
+                       omit_first=args.omit_first, progress=True, methods=args.methods)
     if args.notebook:
         print(f"wrote {export_notebook_results(load_results(results_dir, size))}")
     _summary(claims, paths["claims"])

@@ -13,7 +13,7 @@ from pathlib import Path
 from fest.checks import check_output
 from fest.commands.base import count
 from fest.domains import DOMAINS
-from fest.experiments.runs import run
+from fest.experiments.runs import PAIRINGS, run
 from fest.learning.agents import METHODS
 from fest.settings import READINGS
 
@@ -42,6 +42,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              f"default: {DEFAULT_READING}, the one that reproduces the thesis)")
     parser.add_argument("--max-steps", type=count(1), metavar="N",
                         help="cap on the steps of an episode (default: the reading's)")
+    parser.add_argument("--pairing", choices=PAIRINGS, default="paired",
+                        help="paired (default): run i gets the streams run i of every other "
+                             "method gets; unpaired: streams of this method's own")
     parser.add_argument("--out", type=Path, metavar="CSV",
                         help="write the whole table (one row per run and episode) to this CSV file")
 
@@ -62,9 +65,9 @@ def main(args: argparse.Namespace) -> int:
     print(f"fest run: {args.method} on {args.domain}, reading {args.reading} (lambda "
           f"{settings.lambda_}, decay every {settings.decay_every}, max_steps "
           f"{settings.max_steps:,}); {args.runs} runs x {args.episodes} episodes, seed "
-          f"{args.seed}", flush=True)
+          f"{args.seed}, {args.pairing}", flush=True)
     table = run(args.domain, args.method, runs=args.runs, episodes=args.episodes,
-                seed=args.seed, settings=settings, progress=True)
+                seed=args.seed, settings=settings, progress=True, pairing=args.pairing)
     means = table.groupby("episode")[list(RUN_SUMMARY)].mean()
     print("mean over runs, per episode:")
     print(means.to_string(float_format=lambda v: f"{v:.4g}"))

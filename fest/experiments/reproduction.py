@@ -11,6 +11,12 @@ own folders, ``data/results/<size>/`` and ``data/figures/<size>/``; the claims o
 size go to ``docs/claims.md``, the others' to their results folder. Output of one size never
 goes into another's folder (:func:`check_separate`). Full and custom runs are resumable (one
 file per run, :func:`fest.experiments.runs.sweep`); quick runs are computed afresh each time.
+
+Runs are paired by default (run ``i`` of every method on a domain shares its random streams,
+:func:`fest.experiments.runs.run_seed_sequence`), and the structures' deep bytes are recorded
+after every episode (``tree_bytes``) next to their units. Under the working reading, taxi and
+room also run EST and factored-EST with the pruning thresholds scaled
+(:data:`THRESHOLD_FACTORS`), reading labels such as ``working-thresholds-x0.1``.
 """
 
 from __future__ import annotations
@@ -26,7 +32,8 @@ import pandas as pd
 from fest.checks import check_int
 from fest.domains import ENUMERABLE
 from fest.errors import InvalidSettingsError, ResultsError
-from fest.experiments.runs import Job, sweep
+from fest.experiments.runs import Job, check_pairing, sweep
+from fest.learning.agents import METHODS
 from fest.settings import READINGS, Settings
 
 __all__ = [
@@ -39,6 +46,10 @@ __all__ = [
     "RESULTS_FILE",
     "STRUCTURE_DOMAINS",
     "STRUCTURE_METHODS",
+    "THRESHOLD_DOMAINS",
+    "THRESHOLD_FACTORS",
+    "THRESHOLD_METHODS",
+    "THRESHOLD_READING",
     "Plan",
     "check_separate",
     "export_notebook_results",
@@ -47,6 +58,7 @@ __all__ = [
     "plan_jobs",
     "run_jobs",
     "save_results",
+    "threshold_label",
 ]
 
 #: Domains that ``fest reproduce`` solves by value iteration: every enumerable one.
@@ -61,6 +73,28 @@ BASE_METHODS = ("q", "est", "fest")
 STRUCTURE_METHODS = ("spiti", "texdyna")
 #: Where they run: the domains of Fig. 4.21's comparison and two of Chapter 4.
 STRUCTURE_DOMAINS = ("coffee", "taxi", "taxi-loc")
+
+#: The pruning-threshold sweep: psi_threshold and xi_threshold (Table 4.1) both scaled by
+#: each factor, for these methods on these domains, under this reading (x1 is the reading's
+#: own runs).
+THRESHOLD_FACTORS = (0.1, 1.0, 10.0)
+#: The domains of the pruning-threshold sweep.
+THRESHOLD_DOMAINS = ("taxi", "room")
+#: The methods of the pruning-threshold sweep.
+THRESHOLD_METHODS = ("est", "fest")
+#: The reading the pruning-threshold sweep scales (the literal one decays once per episode).
+THRESHOLD_READING = "working"
+
+
+def threshold_label(reading: str, factor: float) -> str:
+    """The reading label of ``reading`` with both pruning thresholds scaled by ``factor``.
+
+    Examples
+    --------
+    >>> threshold_label("working", 0.1), threshold_label("working", 1.0)
+    ('working-thresholds-x0.1', 'working')
+    """
+    return reading if factor == 1 else f"{reading}-thresholds-x{factor:g}"
 
 
 #: Where the notebook's committed quick-size results live.
@@ -81,6 +115,8 @@ class Plan:
     seed : int
     max_steps : mapping reading -> int
         Caps of ``Settings.max_steps`` per reading (a reading not listed keeps its own).
+    pairing : {"paired", "unpaired"}
+        How the runs of different methods share randomness (default "paired").
 
     Examples
     --------
@@ -94,11 +130,13 @@ class Plan:
     episodes: int
     seed: int = 0
     max_steps: Mapping[str, int] = field(default_factory=dict)
+    pairing: str = "paired"
 
     def __post_init__(self) -> None:
         for name in ("runs", "episodes"):
             check_int(name, getattr(self, name), minimum=1)
         check_int("seed", self.seed, minimum=0)
+        check_pairing(self.pairing)
         object.__setattr__(self, "max_steps", dict(self.max_steps))
 
     @property
@@ -128,33 +166,64 @@ PLANS = {"full": Plan(runs=100, episodes=50),
 
 
 def plan_jobs(plan: Plan, domains: Iterable[str] = CHAPTER4_DOMAINS,
-              readings: Iterable[str] = tuple(READINGS)) -> list[Job]:
+              readings: Iterable[str] = tuple(READINGS),
+              methods: Iterable[str] | None = None) -> list[Job]:
     """The sweep jobs of a reproduction: (reading, domain, method) in that nesting order.
 
     coffee, taxi and room get Q, EST and factored-EST; taxi-loc (Fig. 4.21) gets them and
     HEXQ. After the Chapter 4 jobs of a reading come SPITI and TeXDYNA
-    (:data:`STRUCTURE_METHODS`) on coffee, taxi and taxi-loc. Other domains are ignored.
+    (:data:`STRUCTURE_METHODS`) on coffee, taxi and taxi-loc, and, under
+    :data:`THRESHOLD_READING`, the pruning-threshold jobs (:data:`THRESHOLD_FACTORS` other
+    than 1, :func:`threshold_label`). Other domains are ignored. Every job uses the plan's
+    pairing and records the structures' bytes.
+
+    Parameters
+    ----------
+    methods : iterable of str, optional
+        Keep only these methods (default: all of the above).
 
     Returns
     -------
     list of fest.experiments.runs.Job
 
+    Raises
+    ------
+    InvalidSettingsError
+        For a method that is not in ``fest.learning.agents.METHODS``.
+
     Examples
     --------
     >>> jobs = plan_jobs(Plan(runs=2, episodes=3), ["taxi", "example"], ["working"])
-    >>> [(j.domain, j.method) for j in jobs]  # doctest: +NORMALIZE_WHITESPACE
-    [('taxi', 'q'), ('taxi', 'est'), ('taxi', 'fest'), ('taxi', 'spiti'),
-     ('taxi', 'texdyna')]
+    >>> [(j.reading, j.domain, j.method) for j in jobs]  # doctest: +NORMALIZE_WHITESPACE
+    [('working', 'taxi', 'q'), ('working', 'taxi', 'est'), ('working', 'taxi', 'fest'),
+     ('working', 'taxi', 'spiti'), ('working', 'taxi', 'texdyna'),
+     ('working-thresholds-x0.1', 'taxi', 'est'), ('working-thresholds-x0.1', 'taxi', 'fest'),
+     ('working-thresholds-x10', 'taxi', 'est'), ('working-thresholds-x10', 'taxi', 'fest')]
     """
+    keep = None if methods is None else set(methods)
+    unknown = sorted((keep or set()) - set(METHODS))
+    if unknown:
+        raise InvalidSettingsError(
+            f"unknown method(s) {unknown}; expected some of {sorted(METHODS)}")
     jobs = []
+    chosen = [d for d in CHAPTER4_DOMAINS if d in set(domains)]
     for reading in readings:
         settings = plan.settings(reading)
-        chosen = [d for d in CHAPTER4_DOMAINS if d in set(domains)]
-        pairs = [(d, m) for d in chosen
-                 for m in ((*BASE_METHODS, "hexq") if d == "taxi-loc" else BASE_METHODS)]
-        pairs += [(d, m) for d in chosen if d in STRUCTURE_DOMAINS for m in STRUCTURE_METHODS]
-        jobs += [Job(d, m, plan.runs, plan.episodes, plan.seed, settings, reading=reading)
-                 for d, m in pairs]
+        runs = [(reading, settings, d, m) for d in chosen
+                for m in ((*BASE_METHODS, "hexq") if d == "taxi-loc" else BASE_METHODS)]
+        runs += [(reading, settings, d, m) for d in chosen if d in STRUCTURE_DOMAINS
+                 for m in STRUCTURE_METHODS]
+        if reading == THRESHOLD_READING:
+            for factor in THRESHOLD_FACTORS:
+                if factor == 1:
+                    continue
+                scaled = settings.replace(psi_threshold=settings.psi_threshold * factor,
+                                          xi_threshold=settings.xi_threshold * factor)
+                runs += [(threshold_label(reading, factor), scaled, d, m) for d in chosen
+                         if d in THRESHOLD_DOMAINS for m in THRESHOLD_METHODS]
+        jobs += [Job(d, m, plan.runs, plan.episodes, plan.seed, s, reading=label,
+                     pairing=plan.pairing, measure_bytes=True)
+                 for label, s, d, m in runs if keep is None or m in keep]
     return jobs
 
 

@@ -8,8 +8,10 @@ of its runs, with the learner kept for analysis. ``sweep`` runs a grid of jobs o
 (:mod:`fest.experiments.results`), so that a killed sweep resumes where it stopped.
 
 Run ``i`` of a job draws its randomness from :func:`run_seed_sequence` of (seed, domain
-name, method, i) only: any run can be recomputed alone, and the numbers do not depend on how
-runs are spread over workers.
+name, i) only ("paired", the default: run ``i`` of every method sees the same environment and
+agent streams, so methods can be compared run by run), or of (seed, domain name, method, i)
+("unpaired"): any run can be recomputed alone, and the numbers do not depend on how runs are
+spread over workers.
 """
 
 from __future__ import annotations
@@ -48,6 +50,7 @@ from fest.settings import READINGS, Settings, check_settings
 
 __all__ = [
     "COLUMNS",
+    "PAIRINGS",
     "TIMING_COLUMNS",
     "Job",
     "ResultsFileWarning",
@@ -61,6 +64,8 @@ __all__ = [
 
 #: Columns that hold wall times: excluded when "same seed, same numbers" is checked.
 TIMING_COLUMNS = ("update_seconds", "active_seconds")
+#: How runs of different methods share randomness (see :func:`run_seed_sequence`).
+PAIRINGS = ("paired", "unpaired")
 _LABEL = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]*")
 
 
@@ -77,19 +82,45 @@ def _progress(iterable: Iterable[Any] | None, progress: bool, **options: Any) ->
     return tqdm(iterable, **options) if progress else tqdm(iterable, disable=True, **options)
 
 
-def run_seed_sequence(seed: int, domain: str, method: str, run: int) -> np.random.SeedSequence:
-    """The SeedSequence of one run: entropy from (seed, domain, method, run index).
+def run_seed_sequence(seed: int, domain: str, method: str, run: int,
+                      pairing: str = "paired") -> np.random.SeedSequence:
+    """The SeedSequence of one run.
+
+    "paired": entropy from (seed, domain, run index), the same for every method, so run
+    ``i`` of Q-learning, EST and factored-EST starts from the same environment seed and draws
+    from the same agent stream (a paired comparison: the spread of a per-run difference is
+    not inflated by unrelated luck). "unpaired": (seed, domain, method, run index), an
+    independent stream per method.
 
     Names become stable integers by CRC-32 of their UTF-8 bytes (never ``hash()``, which
     changes between Python processes).
 
+    Raises
+    ------
+    InvalidSettingsError
+        If ``pairing`` is not one of :data:`PAIRINGS`.
+
     Examples
     --------
-    >>> run_seed_sequence(0, "taxi", "est", 1).entropy == run_seed_sequence(0, "taxi", "est", 1).entropy
+    >>> a = run_seed_sequence(0, "taxi", "est", 1)
+    >>> a.entropy == run_seed_sequence(0, "taxi", "fest", 1).entropy
     True
-    """  # noqa: E501
-    return np.random.SeedSequence(
-        [seed, zlib.crc32(domain.encode()), zlib.crc32(method.encode()), run])
+    >>> a.entropy == run_seed_sequence(0, "taxi", "fest", 1, pairing="unpaired").entropy
+    False
+    """
+    check_pairing(pairing)
+    names = [zlib.crc32(domain.encode())]
+    if pairing == "unpaired":
+        names.append(zlib.crc32(method.encode()))
+    return np.random.SeedSequence([seed, *names, run])
+
+
+def check_pairing(pairing: str) -> str:
+    """Return ``pairing`` if it is one of :data:`PAIRINGS`, else raise InvalidSettingsError."""
+    if pairing not in PAIRINGS:
+        raise InvalidSettingsError(
+            f"pairing must be one of {list(PAIRINGS)}, got {pairing!r}")
+    return pairing
 
 
 def _domain_name(env: Any) -> str:
@@ -104,7 +135,8 @@ def _domain_name(env: Any) -> str:
 def run_one(domain: EnvSpec, method: str, run: int, episodes: int, seed: int,
             settings: Settings | None = None,
             domain_options: Mapping[str, Any] | None = None, *,
-            on_episode: Callable[[], object] | None = None) -> tuple[pd.DataFrame, Learner]:
+            on_episode: Callable[[], object] | None = None, pairing: str = "paired",
+            measure_bytes: bool = False) -> tuple[pd.DataFrame, Learner]:
     """Run ``run`` of :func:`run`, alone, and return its rows and its final learner.
 
     The learner keeps what was learned (``learner.learner.Q``, ``learner.structure``) for
@@ -122,6 +154,8 @@ def run_one(domain: EnvSpec, method: str, run: int, episodes: int, seed: int,
         As in :func:`run`.
     on_episode : callable, optional
         Called with no argument after each episode (e.g. to advance a progress bar).
+    pairing, measure_bytes
+        As in :func:`run`.
 
     Returns
     -------
@@ -145,13 +179,18 @@ def run_one(domain: EnvSpec, method: str, run: int, episodes: int, seed: int,
     seed = check_int("seed", seed, minimum=0)
     settings = _settings(settings)
     env = make_env(domain, domain_options)
-    env_seq, agent_seq = run_seed_sequence(seed, _domain_name(env), method, run).spawn(2)
+    env_seq, agent_seq = run_seed_sequence(seed, _domain_name(env), method, run,
+                                           pairing).spawn(2)
     learner = make_learner(method, env, settings, np.random.default_rng(agent_seq))
     env_seed = int(env_seq.generate_state(1)[0])
+    structure = getattr(learner, "structure", None)
+    measure = measure_bytes and structure is not None
     rows = []
     for e in range(episodes):
         result = learner.run_episode(seed=env_seed if e == 0 else None)
-        rows.append({"run": run, "episode": e + 1, **dataclasses.asdict(result)})
+        nbytes = structure.size(detail=True, memory=True)["bytes"] if measure else 0
+        rows.append({"run": run, "episode": e + 1, **dataclasses.asdict(result),
+                     "tree_bytes": nbytes})
         if on_episode is not None:
             on_episode()
     return pd.DataFrame(rows, columns=list(COLUMNS)), learner
@@ -159,14 +198,15 @@ def run_one(domain: EnvSpec, method: str, run: int, episodes: int, seed: int,
 
 def run(domain: EnvSpec, method: str, runs: int, episodes: int, seed: int,
         settings: Settings | None = None, domain_options: Mapping[str, Any] | None = None,
-        progress: bool = True, keep: bool = False) -> pd.DataFrame | tuple[pd.DataFrame,
-                                                                             list[Learner]]:
+        progress: bool = True, keep: bool = False, pairing: str = "paired",
+        measure_bytes: bool = False) -> pd.DataFrame | tuple[pd.DataFrame, list[Learner]]:
     """Run ``runs`` independent learners of ``method`` on ``domain`` for ``episodes`` each.
 
     Each run makes a fresh environment and a fresh learner. Its SeedSequence
-    (:func:`run_seed_sequence` of the seed, the domain's name, the method and the run index)
-    spawns two streams: one seeds the environment at the first reset, one is the agent's
-    Generator. Same arguments, same numbers (all columns but :data:`TIMING_COLUMNS`).
+    (:func:`run_seed_sequence` of the seed, the domain's name and the run index, and the
+    method when unpaired) spawns two streams: one seeds the environment at the first reset,
+    one is the agent's Generator. Same arguments, same numbers (all columns but
+    :data:`TIMING_COLUMNS`).
 
     Parameters
     ----------
@@ -188,6 +228,13 @@ def run(domain: EnvSpec, method: str, runs: int, episodes: int, seed: int,
         Show a tqdm progress bar over the episodes of all runs (the run in its postfix).
     keep : bool
         Also return the final learner of every run (its Q table and structure).
+    pairing : {"paired", "unpaired"}
+        "paired" (default): run i of every method gets the same streams; "unpaired": each
+        method its own (:func:`run_seed_sequence`).
+    measure_bytes : bool
+        Fill ``tree_bytes`` with the deep bytes of the structure after each episode
+        (``structure.size(detail=True, memory=True)["bytes"]``, a walk of every object:
+        slower); off, the column holds 0.
 
     Returns
     -------
@@ -195,7 +242,7 @@ def run(domain: EnvSpec, method: str, runs: int, episodes: int, seed: int,
         One row per (run, episode): ``run`` (0-based), ``episode`` (1-based, as the thesis
         figures count), steps, reward, reward_per_step, tree_size, update_seconds,
         active_steps, active_seconds, truncated (see :class:`fest.learning.agents.EpisodeResult`;
-        structure columns hold 0 for "q").
+        structure columns hold 0 for "q"), tree_bytes.
 
     Raises
     ------
@@ -225,7 +272,8 @@ def run(domain: EnvSpec, method: str, runs: int, episodes: int, seed: int,
         for r in range(runs):
             bar.set_postfix_str(f"run {r + 1}/{runs}", refresh=False)
             table, learner = run_one(domain, method, r, episodes, seed, settings,
-                                     domain_options, on_episode=bar.update)
+                                     domain_options, on_episode=bar.update, pairing=pairing,
+                                     measure_bytes=measure_bytes)
             tables.append(table)
             if keep:
                 learners.append(learner)
@@ -256,6 +304,10 @@ class Job:
         The label of the settings, the first folder of the results. Default: the name of
         ``settings`` in ``fest.settings.READINGS`` ("literal", "working"), else
         ``"custom-"`` and a hash of the settings.
+    pairing : {"paired", "unpaired"}
+        How runs share randomness across methods (:func:`run_seed_sequence`).
+    measure_bytes : bool
+        Record ``tree_bytes`` after each episode (see :func:`run`).
 
     Raises
     ------
@@ -277,9 +329,15 @@ class Job:
     settings: Settings = field(default_factory=Settings)
     domain_options: Mapping[str, Any] = field(default_factory=dict)
     reading: str | None = None
+    pairing: str = "paired"
+    measure_bytes: bool = False
 
     def __post_init__(self) -> None:
         check_method(self.method)
+        check_pairing(self.pairing)
+        if not isinstance(self.measure_bytes, bool):
+            raise InvalidSettingsError(
+                f"measure_bytes must be True or False, got {self.measure_bytes!r}")
         check_int("runs", self.runs, minimum=1)
         check_int("episodes", self.episodes, minimum=1)
         check_int("seed", self.seed, minimum=0)
@@ -306,8 +364,8 @@ class Job:
         """What identifies a run of this job in a results file (all but the run index)."""
         return {"reading": self.reading, "domain": domain_name,
                 "options": options_slug(self.domain_options), "method": self.method,
-                "seed": self.seed, "episodes": self.episodes,
-                "settings": self.settings.to_dict(),
+                "seed": self.seed, "episodes": self.episodes, "pairing": self.pairing,
+                "measure_bytes": self.measure_bytes, "settings": self.settings.to_dict(),
                 "domain_options": json.loads(json.dumps(self.domain_options, sort_keys=True))}
 
 
@@ -321,7 +379,8 @@ def _reading_of(settings: Settings) -> str:
 
 def grid(domains: Iterable[EnvSpec], methods: Iterable[str], runs: int, episodes: int,
          seed: int = 0, readings: Mapping[str, Settings] | None = None,
-         domain_options: Mapping[str, Any] | None = None) -> list[Job]:
+         domain_options: Mapping[str, Any] | None = None, pairing: str = "paired",
+         measure_bytes: bool = False) -> list[Job]:
     """Every (reading, domain, method) combination as a :class:`Job`, in that nesting order.
 
     Parameters
@@ -333,6 +392,8 @@ def grid(domains: Iterable[EnvSpec], methods: Iterable[str], runs: int, episodes
         Default ``{"literal": Settings()}``; ``fest.settings.READINGS`` gives both readings.
     domain_options : mapping, optional
         The same options for every domain.
+    pairing, measure_bytes
+        As in :class:`Job`, for every job.
 
     Examples
     --------
@@ -342,14 +403,16 @@ def grid(domains: Iterable[EnvSpec], methods: Iterable[str], runs: int, episodes
     """
     readings = {"literal": Settings()} if readings is None else readings
     domains, methods = list(domains), list(methods)
-    return [Job(d, m, runs, episodes, seed, s, dict(domain_options or {}), label)
+    return [Job(d, m, runs, episodes, seed, s, dict(domain_options or {}), label, pairing,
+                measure_bytes)
             for label, s in readings.items() for d in domains for m in methods]
 
 
 def _compute(job: Job, run_index: int) -> pd.DataFrame:
     """One run of ``job`` (executed by a worker; module-level so that it pickles)."""
     table, _ = run_one(job.domain, job.method, run_index, job.episodes, job.seed,
-                       job.settings, job.domain_options)
+                       job.settings, job.domain_options, pairing=job.pairing,
+                       measure_bytes=job.measure_bytes)
     return table
 
 

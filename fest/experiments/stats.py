@@ -16,8 +16,8 @@ from fest.checks import check_int
 from fest.errors import InvalidSettingsError, UnknownNameError
 
 __all__ = ["N_BOOT", "Interval", "bootstrap_band", "bootstrap_means", "diff_ci",
-           "episode_matrix", "mean_ci", "moving_average", "per_run_mean", "percentile_interval",
-           "ratio_ci", "resample_means"]
+           "episode_matrix", "mean_ci", "moving_average", "paired_diff_ci", "paired_ratio_ci",
+           "per_run_mean", "percentile_interval", "ratio_ci", "resample_means"]
 
 #: Bootstrap resamples of the claims' intervals.
 N_BOOT = 2000
@@ -261,3 +261,49 @@ def ratio_ci(a: np.ndarray, b: np.ndarray, rng: np.random.Generator) -> Interval
                                    f"{np.mean(b)!r}")
     resampled = resample_means(a, rng)[:, 0] / np.maximum(resample_means(b, rng)[:, 0], 1e-300)
     return percentile_interval(np.mean(a) / np.mean(b), resampled)
+
+
+def paired_diff_ci(a: np.ndarray, b: np.ndarray, rng: np.random.Generator) -> Interval:
+    """``mean(a - b)`` of paired runs (run i of ``a`` with run i of ``b``), runs resampled.
+
+    The paired bootstrap of the per-run difference: luck shared by both members of a pair
+    (the same environment and agent streams) cancels. For independent samples of equal size
+    it has the spread of :func:`diff_ci`.
+
+    Raises
+    ------
+    InvalidSettingsError
+        If ``a`` and ``b`` differ in length.
+
+    Examples
+    --------
+    >>> a, b = np.array([10.0, 20.0, 30.0]), np.array([9.0, 19.0, 29.0])
+    >>> ci = paired_diff_ci(a, b, np.random.default_rng(0))
+    >>> (ci.point, ci.low, ci.high) == (1.0, 1.0, 1.0)
+    True
+    """
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.shape != b.shape:
+        raise InvalidSettingsError(f"paired samples need equal lengths, got {len(a)} and "
+                                   f"{len(b)}")
+    return mean_ci(a - b, rng)
+
+
+def paired_ratio_ci(a: np.ndarray, b: np.ndarray, rng: np.random.Generator) -> Interval:
+    """``mean(a) / mean(b)`` of paired runs, the same runs resampled for both.
+
+    Raises
+    ------
+    InvalidSettingsError
+        If the lengths differ or ``b`` has a mean <= 0.
+    """
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.shape != b.shape:
+        raise InvalidSettingsError(f"paired samples need equal lengths, got {len(a)} and "
+                                   f"{len(b)}")
+    if np.mean(b) <= 0:
+        raise InvalidSettingsError(f"ratio of means needs a positive denominator, got "
+                                   f"{np.mean(b)!r}")
+    means = resample_means(np.column_stack([a, b]), rng)
+    return percentile_interval(np.mean(a) / np.mean(b),
+                               means[:, 0] / np.maximum(means[:, 1], 1e-300))

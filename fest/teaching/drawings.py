@@ -103,9 +103,11 @@ def learned_structure(domain: str, method: str, episodes: int = 3,
     """The structure a learner of ``method`` built on ``domain``, and its cursor's path.
 
     One run of :func:`fest.experiments.runs.run` under the "working" reading; the path is
-    the actions the structure's cursor takes from the domain's initial state (reset with
-    ``seed``): the best root choice, then its next actions while the states it meets are
-    in the structure (at most 30).
+    the actions the structure's cursor takes from an initial state: the state of a reset
+    with ``seed`` if the structure has a choice there, else the most probable start state
+    that it has one for (coffee has a rainy and a dry start, and three episodes may have
+    met only one); the best root choice, then its next actions while the states it meets
+    are in the structure (at most 30).
 
     Returns
     -------
@@ -116,9 +118,13 @@ def learned_structure(domain: str, method: str, episodes: int = 3,
     structure = learners[0].structure
     env = make(domain)
     state, _ = env.reset(seed=seed)
+    if not structure.actions_at(state):
+        known = [s for s, _ in sorted(env.initial_distribution(), key=lambda sp: -sp[1])
+                 if structure.actions_at(s)]
+        if not known:
+            return structure, []
+        state, _ = env.reset(seed=seed, options={"state": known[0]})
     choices = structure.actions_at(state)
-    if not choices:
-        return structure, []
     action = choices[0][0]
     cursor, path = structure.activate(state, action), [action]
     while len(path) < 30:
