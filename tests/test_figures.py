@@ -229,8 +229,13 @@ def test_figures_tell_methods_apart_and_count_episodes_in_integers() -> None:
 def test_log_ticks_are_plain_numbers() -> None:
     fig = draw_figure(synthetic_results(), "4.4", n_boot=20)
     fig.canvas.draw()
-    labels = [t.get_text() for t in fig.axes[0].get_yticklabels() if t.get_text()]
-    assert labels and all(label.isdigit() for label in labels)
+    for ax in fig.axes[:2]:
+        low, high = ax.get_ylim()
+        labels = [t.get_text() for t, y in zip(ax.get_yticklabels(), ax.get_yticks(),
+                                                strict=True)
+                  if t.get_text() and low <= y <= high]
+        # plain numbers, and more than one inside the axis (1-2-5 ticks on a log scale)
+        assert len(labels) >= 2 and all(label.isdigit() for label in labels), labels
 
 
 def test_timing_figures_say_what_was_measured() -> None:

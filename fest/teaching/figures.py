@@ -33,7 +33,7 @@ import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
-from matplotlib.ticker import FuncFormatter, MaxNLocator, NullFormatter
+from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullFormatter
 
 from fest.errors import InvalidSettingsError, UnknownNameError
 from fest.experiments.stats import bootstrap_band, episode_matrix, moving_average
@@ -238,6 +238,11 @@ def draw_figure(results: pd.DataFrame, number: str, *, readings: Sequence[str] |
                        label="episode 1: run with an empty tree (omitted in the thesis)")
         if spec.log:
             ax.set_yscale("log")
+            # 1-2-5 ticks, and every integer multiple inside a range narrower than a decade:
+            # a curve spanning little of the axis still gets several labels
+            low, high = ax.get_ylim()
+            subs = (1.0, 2.0, 5.0) if high >= 10 * low else tuple(range(1, 10))
+            ax.yaxis.set_major_locator(LogLocator(base=10, subs=subs))
             ax.yaxis.set_major_formatter(_PLAIN)
             ax.yaxis.set_minor_formatter(NullFormatter())
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
