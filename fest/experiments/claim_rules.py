@@ -59,6 +59,7 @@ __all__ = [
     "greater",
     "locked_in",
     "mean_curve_near_optimal",
+    "method_label",
     "never_finished",
     "not_worse",
     "previous_unpaired",
@@ -150,7 +151,8 @@ def _window(first: int, last: int | None) -> str:
     return f"episodes {first}-{last if last is not None else 'end'}"
 
 
-def _label(method: str) -> str:
+def method_label(method: str) -> str:
+    """The label of ``method`` on the claims page ("EST", "factored-EST", ...)."""
     return METHOD_LABELS.get(method, method)
 
 
@@ -277,7 +279,7 @@ def _ratio(x: np.ndarray, y: np.ndarray, paired_rng: np.random.Generator | None,
 
 
 def _cases_text(cases: Sequence[Case], sign: str) -> str:
-    return ", ".join(f"{d}: {_label(a)} {sign} {_label(b)}" for d, a, b in cases)
+    return ", ".join(f"{d}: {method_label(a)} {sign} {method_label(b)}" for d, a, b in cases)
 
 
 _TALLY = ("All: holds; some: partly; none: does not hold (holds needs every case measured, "
@@ -289,6 +291,18 @@ def _how(paired: bool) -> str:
             "paired)" if paired else "runs of each method resampled separately")
 
 
+def _above_zero(paired: bool,
+                text: Callable[[str, str, np.ndarray, np.ndarray, Interval], str]) -> Decide:
+    """Decide "the CI of mean(a) - mean(b) is above 0", described by ``text``."""
+    def decide(domain: str, a: str, b: str, x: np.ndarray, y: np.ndarray,
+               paired_rng: np.random.Generator | None,
+               rng: np.random.Generator) -> tuple[bool, str]:
+        ci = _difference(x, y, paired_rng, rng, paired)
+        return ci.low > 0, text(a, b, x, y, ci)
+
+    return decide
+
+
 def greater(metric: str, cases: Sequence[Case], first: int = 2, last: int | None = None,
              unit: str = "", paired: bool = True) -> tuple[str, Evaluate]:
     """Rule: the CI of mean(a) - mean(b) (per-run means over the window) is above 0."""
@@ -296,13 +310,10 @@ def greater(metric: str, cases: Sequence[Case], first: int = 2, last: int | None
             f"{_cases_text(cases, '-')}: the 95% bootstrap CI of the difference of means "
             f"({_how(paired)}) is above 0. {_TALLY}")
 
-    def decide(domain: str, a: str, b: str, x: np.ndarray, y: np.ndarray,
-               paired_rng: np.random.Generator | None,
-               rng: np.random.Generator) -> tuple[bool, str]:
-        ci = _difference(x, y, paired_rng, rng, paired)
-        return ci.low > 0, f"{_label(a)} - {_label(b)} = {ci}{unit}"
+    def text(a: str, b: str, x: np.ndarray, y: np.ndarray, ci: Interval) -> str:
+        return f"{method_label(a)} - {method_label(b)} = {ci}{unit}"
 
-    return rule, _pairwise(metric, cases, first, last, decide)
+    return rule, _pairwise(metric, cases, first, last, _above_zero(paired, text))
 
 
 def not_worse(metric: str, cases: Sequence[Case], first: int = 2,
@@ -316,7 +327,8 @@ def not_worse(metric: str, cases: Sequence[Case], first: int = 2,
                paired_rng: np.random.Generator | None,
                rng: np.random.Generator) -> tuple[bool, str]:
         ci, bound = _difference(x, y, paired_rng, rng, paired), MARGIN * float(np.mean(y))
-        return ci.high <= bound, f"{_label(a)} - {_label(b)} = {ci} (margin {bound:.3g})"
+        return ci.high <= bound, (f"{method_label(a)} - {method_label(b)} = {ci} "
+                                  f"(margin {bound:.3g})")
 
     return rule, _pairwise(metric, cases, first, last, decide)
 
@@ -333,10 +345,11 @@ def similar(metric: str, cases: Sequence[Case], first: int = 2,
                paired_rng: np.random.Generator | None,
                rng: np.random.Generator) -> tuple[bool, str]:
         if np.mean(y) <= 0:
-            return bool(np.mean(x) <= 0), f"{_label(b)} mean 0, {_label(a)} {np.mean(x):.3g}"
+            return bool(np.mean(x) <= 0), (f"{method_label(b)} mean 0, {method_label(a)} "
+                                           f"{np.mean(x):.3g}")
         ci = _ratio(x, y, paired_rng, rng, paired)
         return (SIMILAR[0] <= ci.low and ci.high <= SIMILAR[1],
-                f"{_label(a)} / {_label(b)} = {ci}")
+                f"{method_label(a)} / {method_label(b)} = {ci}")
 
     return rule, _pairwise(metric, cases, first, last, decide)
 
@@ -353,7 +366,7 @@ def mean_curve_near_optimal(domain: str, methods: Sequence[str], low: int,
     [low, high] (replaced by the per-run definition, :func:`_approaches_optimal`)."""
     rule = (f"{domain}: the first episode >= 2 whose mean steps over runs are at most "
             f"{NEAR_OPTIMAL} x the shortest path (breadth-first search on the model) is in "
-            f"{low}..{high}, for each of {', '.join(map(_label, methods))}. All: holds; "
+            f"{low}..{high}, for each of {', '.join(map(method_label, methods))}. All: holds; "
             "some, or reached outside the range: partly; never reached: does not hold")
 
     def evaluate(results: pd.DataFrame, reading: str, rng: np.random.Generator) -> Finding:
@@ -362,14 +375,14 @@ def mean_curve_near_optimal(domain: str, methods: Sequence[str], low: int,
         for method in methods:
             values = episode_matrix(results, reading, domain, method, "steps")
             if values is None:
-                texts.append(f"{_label(method)}: not run")
+                texts.append(f"{method_label(method)}: not run")
                 continue
             mean = values.mean(axis=0)
             near = [e + 1 for e in range(1, len(mean)) if mean[e] <= NEAR_OPTIMAL * best]
             first = near[0] if near else None
             parts.append(first is not None and low <= first <= high)
             reached.append(first is not None)
-            texts.append(f"{_label(method)}: first near-optimal episode {first or 'never'} "
+            texts.append(f"{method_label(method)}: first near-optimal episode {first or 'never'} "
                          f"(shortest path {best:g})")
         found = _finding(parts, texts, len(methods))
         if found.verdict == "does not hold" and any(reached):
@@ -385,7 +398,7 @@ def approaches_optimal(domain: str, methods: Sequence[str], low: int,
     rule = (f"{domain}: per run, the first episode >= 2 with steps at most {NEAR_OPTIMAL} x "
             "the shortest path (breadth-first search on the model), a run that never gets "
             f"there counting as never; the median over runs is in {low}..{high}, for each of "
-            f"{', '.join(map(_label, methods))}. All: holds; some, or reached outside the "
+            f"{', '.join(map(method_label, methods))}. All: holds; some, or reached outside the "
             "range: partly; median never: does not hold. Also reported: the runs never near "
             "optimal (and those that never finish an episode), and the runs that finish and "
             f"are locked in on a longer path (median steps of the last 10 episodes >= shortest "
@@ -397,7 +410,7 @@ def approaches_optimal(domain: str, methods: Sequence[str], low: int,
         for method in methods:
             values = episode_matrix(results, reading, domain, method, "steps")
             if values is None:
-                texts.append(f"{_label(method)}: not run")
+                texts.append(f"{method_label(method)}: not run")
                 continue
             first = first_near_optimal(values, best)
             median = approach_episode(first)
@@ -405,7 +418,7 @@ def approaches_optimal(domain: str, methods: Sequence[str], low: int,
             reached.append(bool(np.isfinite(median)))
             empty = never_finished(results, reading, domain, method)
             stuck = locked_in(values, best) & ~empty
-            texts.append(f"{_label(method)}: median first near-optimal episode "
+            texts.append(f"{method_label(method)}: median first near-optimal episode "
                          f"{_episode_text(median)}, never {int(np.isnan(first).sum())} of "
                          f"{len(first)} runs"
                          + (f" ({int(empty.sum())} never finish an episode)" if empty.any()
@@ -444,7 +457,7 @@ def first_tree_episode_optimal(domain: str, methods: Sequence[str]) -> tuple[str
     rule = (f"{domain}: steps in episode 2 (the first with a tree: "
             "docs/ambiguities.md#first-episode); the upper "
             f"end of the 95% bootstrap CI of the mean is at most {NEAR_OPTIMAL} x the shortest "
-            f"path, for each of {', '.join(map(_label, methods))}. Episode 1 is reported")
+            f"path, for each of {', '.join(map(method_label, methods))}. Episode 1 is reported")
 
     def evaluate(results: pd.DataFrame, reading: str, rng: np.random.Generator) -> Finding:
         best = shortest_steps(domain)
@@ -453,11 +466,11 @@ def first_tree_episode_optimal(domain: str, methods: Sequence[str]) -> tuple[str
             first = per_run_mean(results, reading, domain, method, "steps", 1, 1)
             second = per_run_mean(results, reading, domain, method, "steps", 2, 2)
             if first is None or second is None:
-                texts.append(f"{_label(method)}: not run")
+                texts.append(f"{method_label(method)}: not run")
                 continue
             ci = mean_ci(second, rng)
             parts.append(ci.high <= NEAR_OPTIMAL * best)
-            texts.append(f"{_label(method)}: episode 1 {np.mean(first):.3g}, episode 2 {ci} "
+            texts.append(f"{method_label(method)}: episode 1 {np.mean(first):.3g}, episode 2 {ci} "
                          f"steps")
         return _finding(parts, [*texts, f"shortest path {best:g}"], len(methods))
 
@@ -504,7 +517,7 @@ def _size_curves(results: pd.DataFrame, reading: str, cases: Sequence[tuple[str,
     for domain, method in cases:
         values = episode_matrix(results, reading, domain, method, "tree_size")
         if values is None or all_truncated(results, reading, domain, (method,)):
-            texts.append(f"{domain} {_label(method)}: "
+            texts.append(f"{domain} {method_label(method)}: "
                          + ("not run" if values is None else TRUNCATED))
             continue
         yield domain, method, values
@@ -512,7 +525,7 @@ def _size_curves(results: pd.DataFrame, reading: str, cases: Sequence[tuple[str,
 
 def pruning_drop(cases: Sequence[tuple[str, str]], latest_peak: int) -> tuple[str, Evaluate]:
     """Previous rule: the global maximum of the mean size and the drop to the last episode."""
-    rule = ("tree_size; for each of " + ", ".join(f"{d} {_label(m)}" for d, m in cases)
+    rule = ("tree_size; for each of " + ", ".join(f"{d} {method_label(m)}" for d, m in cases)
             + f": the mean size peaks at an episode <= {latest_peak} and the 95% bootstrap CI "
               "of (size at the peak episode - size at the last episode), paired within runs, "
               "is above 0. All: holds; some: partly; none: does not hold")
@@ -524,7 +537,8 @@ def pruning_drop(cases: Sequence[tuple[str, str]], latest_peak: int) -> tuple[st
             peak = int(np.argmax(values.mean(axis=0)))
             ci = mean_ci(values[:, peak] - values[:, -1], rng)
             parts.append(peak + 1 <= latest_peak and ci.low > 0)
-            texts.append(f"{domain} {_label(method)}: peak at episode {peak + 1}, drop to the "
+            texts.append(f"{domain} {method_label(method)}: peak at episode {peak + 1}, "
+                         "drop to the "
                          f"end {ci}")
         return _finding(parts, texts, len(cases))
 
@@ -563,7 +577,7 @@ def pruning_first_peak(cases: Sequence[tuple[str, str]],
     rule = ("tree_size, per run: the first significant drop, the first episode e >= 2 whose "
             f"size is at least {SIGNIFICANT_DROP:.0%} below the largest size before it (the "
             "first peak); for each of "
-            + ", ".join(f"{d} {_label(m)}" for d, m in cases)
+            + ", ".join(f"{d} {method_label(m)}" for d, m in cases)
             + f": the median over runs (a run that never drops so far counts as never) is at "
               f"episode <= {latest_drop}, i.e. pruning shows before the 5th episode. All: "
               "holds; some: partly; none: does not hold")
@@ -575,7 +589,7 @@ def pruning_first_peak(cases: Sequence[tuple[str, str]],
             drops = first_drop(values)
             median = approach_episode(drops)
             parts.append(bool(median <= latest_drop))
-            texts.append(f"{domain} {_label(method)}: median first significant drop at "
+            texts.append(f"{domain} {method_label(method)}: median first significant drop at "
                          f"episode {_episode_text(median)}, never in "
                          f"{int(np.isnan(drops).sum())} of {len(drops)} runs")
         return _finding(parts, texts, len(cases))
@@ -615,26 +629,28 @@ def prunes_later(domain: str) -> tuple[str, Evaluate]:
 
 
 def _size_curve(results: pd.DataFrame, reading: str, domain: str, method: str,
-                episodes: int) -> tuple[np.ndarray | None, Finding]:
-    """One tree_size curve with at least ``episodes`` episodes, or None and why not."""
+                episodes: int) -> tuple[np.ndarray | None, Finding | None]:
+    """One tree_size curve with at least ``episodes`` episodes and None, or None and the
+    finding that says why not."""
     values = episode_matrix(results, reading, domain, method, "tree_size")
     if values is None or values.shape[1] < episodes:
         return None, Finding("not measured", f"{domain}: not run")
     if all_truncated(results, reading, domain, (method,)):
         return None, Finding("not measured", f"{domain}: {TRUNCATED}")
-    return values, Finding("holds", "")
+    return values, None
 
 
 def stable_max(domain: str, method: str, start: int, tolerance: float) -> tuple[str, Evaluate]:
     """Rule: the largest episode-to-episode change of the mean size from ``start`` on is small."""
-    rule = (f"{domain} {_label(method)}: the largest relative change of the mean size from one "
+    rule = (f"{domain} {method_label(method)}: the largest relative change of the mean size "
+            "from one "
             f"episode to the next from episode {start} on, max over e > {start} of "
             f"|m(e) - m(e-1)| / m(e-1), runs resampled; the upper end of its 95% bootstrap CI "
             f"is at most {tolerance:.0%}")
 
     def evaluate(results: pd.DataFrame, reading: str, rng: np.random.Generator) -> Finding:
         values, missing = _size_curve(results, reading, domain, method, start + 1)
-        if values is None:
+        if missing is not None:
             return missing
 
         def changes(means: np.ndarray) -> np.ndarray:
@@ -654,13 +670,13 @@ def stable_max(domain: str, method: str, start: int, tolerance: float) -> tuple[
 
 def stable(domain: str, method: str, start: int, tolerance: float) -> tuple[str, Evaluate]:
     """Previous rule: the mean over episodes of the per-run relative change."""
-    rule = (f"{domain} {_label(method)}: per run, the mean over episodes {start}-end of "
+    rule = (f"{domain} {method_label(method)}: per run, the mean over episodes {start}-end of "
             f"|size(e) - size(e-1)| / max(size(e-1), 1); the upper end of the 95% bootstrap CI "
             f"of its mean over runs is at most {tolerance:.0%}")
 
     def evaluate(results: pd.DataFrame, reading: str, rng: np.random.Generator) -> Finding:
         values, missing = _size_curve(results, reading, domain, method, start)
-        if values is None:
+        if missing is not None:
             return missing
         before, after = values[:, start - 2:-1], values[:, start - 1:]
         change = (np.abs(after - before) / np.maximum(before, 1)).mean(axis=1)
@@ -677,7 +693,7 @@ def follows_size(cases: Sequence[tuple[str, str]], threshold: float, first: int 
     flat = (f" over episodes {first}-end, only where the mean size varies (its range at least "
             f"{varies:.0%} of its mean; a flat curve is not measured)" if varies > 0 else
             f" over episodes {first}-end")
-    rule = ("for each of " + ", ".join(f"{d} {_label(m)}" for d, m in cases)
+    rule = ("for each of " + ", ".join(f"{d} {method_label(m)}" for d, m in cases)
             + ": the Pearson correlation over episodes between mean update time and mean size"
             + flat + ", runs resampled (same runs for both); the lower end of its 95% "
             f"bootstrap CI is above {threshold}. All: holds; some: partly; none: does not hold")
@@ -689,14 +705,14 @@ def follows_size(cases: Sequence[tuple[str, str]], threshold: float, first: int 
             seconds = episode_matrix(results, reading, domain, method, "update_seconds")
             if size is None or seconds is None or all_truncated(results, reading, domain,
                                                                  (method,)):
-                texts.append(f"{domain} {_label(method)}: "
+                texts.append(f"{domain} {method_label(method)}: "
                              + ("not run" if size is None else TRUNCATED))
                 continue
             size, seconds = size[:, first - 1:], seconds[:, first - 1:]
             curve = size.mean(axis=0)
             spread = float((curve.max() - curve.min()) / max(curve.mean(), 1e-300))
             if spread < varies:
-                texts.append(f"{domain} {_label(method)}: size flat (range {spread:.0%} of "
+                texts.append(f"{domain} {method_label(method)}: size flat (range {spread:.0%} of "
                              "its mean): not measured")
                 continue
             episodes = size.shape[1]
@@ -705,7 +721,7 @@ def follows_size(cases: Sequence[tuple[str, str]], threshold: float, first: int 
             point = _pearson(curve[None], seconds.mean(axis=0)[None])[0]
             ci = percentile_interval(point, r)
             parts.append(ci.low > threshold)
-            texts.append(f"{domain} {_label(method)}: r = {ci}")
+            texts.append(f"{domain} {method_label(method)}: r = {ci}")
         return _finding(parts, texts, len(cases))
 
     return rule, evaluate
@@ -726,13 +742,11 @@ def wet_more_often(domain: str, methods: Sequence[str],
             f"per run; for each of {_cases_text(cases, '-')}: the 95% bootstrap CI of the "
             f"difference of shares ({_how(paired)}) is above 0. {_TALLY}")
 
-    def decide(domain: str, a: str, b: str, x: np.ndarray, y: np.ndarray,
-               paired_rng: np.random.Generator | None,
-               rng: np.random.Generator) -> tuple[bool, str]:
-        ci = _difference(x, y, paired_rng, rng, paired)
-        return ci.low > 0, f"{_label(a)} wet {np.mean(x):.0%} - {_label(b)} {np.mean(y):.0%} = {ci}"
+    def text(a: str, b: str, x: np.ndarray, y: np.ndarray, ci: Interval) -> str:
+        return (f"{method_label(a)} wet {np.mean(x):.0%} - {method_label(b)} "
+                f"{np.mean(y):.0%} = {ci}")
 
-    pairwise = _pairwise("wet", cases, 2, None, decide)
+    pairwise = _pairwise("wet", cases, 2, None, _above_zero(paired, text))
 
     def evaluate(results: pd.DataFrame, reading: str, rng: np.random.Generator) -> Finding:
         wet = (results["reward"] > 0) & (results["reward"] < 0.95)
@@ -763,7 +777,7 @@ def pruning_follows_thresholds(cases: Sequence[tuple[str, str]]) -> tuple[str, E
     rule = (f"tree_size, mean over episodes 2-end per run, with psi_threshold and xi_threshold "
             f"both scaled by {', '.join(f'x{f:g}' for f in THRESHOLD_FACTORS)} (run under the "
             f"{THRESHOLD_READING} reading); for each of "
-            + ", ".join(f"{d} {_label(m)}" for d, m in cases)
+            + ", ".join(f"{d} {method_label(m)}" for d, m in cases)
             + f": the size falls as the thresholds rise: for each pair {pairs}, the 95% "
               "bootstrap CI of the per-run difference, size at the lower factor - size at the "
               f"higher (paired runs), is above 0. {_TALLY}. The mean over episodes counts how "
@@ -775,7 +789,7 @@ def pruning_follows_thresholds(cases: Sequence[tuple[str, str]]) -> tuple[str, E
         for domain, method in cases:
             curves = _threshold_curves(results, reading, domain, method, "tree_size")
             if curves is None:
-                texts.append(f"{domain} {_label(method)}: not run")
+                texts.append(f"{domain} {method_label(method)}: not run")
                 continue
             means = {f: v[:, 1:].mean(axis=1) for f, v in curves.items()}
             steps = []
@@ -786,7 +800,7 @@ def pruning_follows_thresholds(cases: Sequence[tuple[str, str]]) -> tuple[str, E
                 steps.append(f"x{low:g} - x{high:g} = {ci}")
             parts.append(ok)
             last = "/".join(f"{curves[f][:, -1].mean():.0f}" for f in THRESHOLD_FACTORS)
-            texts.append(f"{domain} {_label(method)}: " + ", ".join(steps)
+            texts.append(f"{domain} {method_label(method)}: " + ", ".join(steps)
                          + f" (last episode {last} units)")
         return _finding(parts, texts, len(cases))
 
@@ -807,7 +821,7 @@ def threshold_shape(cases: Sequence[tuple[str, str]]) -> tuple[str, Evaluate]:
             f"(the {THRESHOLD_READING} reading): 'continuous pruning with small changes' at "
             "the higher thresholds is a larger share of episodes with a net drop and a smaller "
             "largest one-episode drop (relative to the size before it); for each of "
-            + ", ".join(f"{d} {_label(m)}" for d, m in cases)
+            + ", ".join(f"{d} {method_label(m)}" for d, m in cases)
             + ": both paired 95% bootstrap CIs (share at high - share at low; largest drop at "
               f"low - at high) are above 0. {_TALLY}")
 
@@ -816,14 +830,14 @@ def threshold_shape(cases: Sequence[tuple[str, str]]) -> tuple[str, Evaluate]:
         for domain, method in cases:
             curves = _threshold_curves(results, reading, domain, method, "tree_size")
             if curves is None:
-                texts.append(f"{domain} {_label(method)}: not run")
+                texts.append(f"{domain} {method_label(method)}: not run")
                 continue
             share_low, sharp_low = drop_profile(curves[_LOW][:, 1:])
             share_high, sharp_high = drop_profile(curves[_HIGH][:, 1:])
             share = paired_diff_ci(share_high, share_low, rng)
             sharp = paired_diff_ci(sharp_low, sharp_high, rng)
             parts.append(share.low > 0 and sharp.low > 0)
-            texts.append(f"{domain} {_label(method)}: dropping episodes x{_HIGH:g} "
+            texts.append(f"{domain} {method_label(method)}: dropping episodes x{_HIGH:g} "
                          f"{share_high.mean():.0%} vs x{_LOW:g} {share_low.mean():.0%} "
                          f"(difference {share}); largest drop x{_LOW:g} {sharp_low.mean():.0%} "
                          f"vs x{_HIGH:g} {sharp_high.mean():.0%} (difference {sharp})")

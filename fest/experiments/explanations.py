@@ -25,6 +25,7 @@ from fest.experiments.claim_rules import (
     first_drop,
     first_near_optimal,
     locked_in,
+    method_label,
     never_finished,
     shortest_steps,
 )
@@ -37,7 +38,6 @@ from fest.experiments.reproduction import (
 )
 from fest.experiments.runs import run
 from fest.experiments.stats import episode_matrix, per_run_mean
-from fest.learning.agents import METHOD_LABELS
 from fest.models import dp
 from fest.models.mdp import MDP
 from fest.settings import READINGS, Settings
@@ -151,9 +151,6 @@ def greedy_optimal_runs(domain: str, method: str, runs: int, episodes: int, seed
 
 # --- the reasons shown on the claims page: why(results, reading, seed) -> text ---------
 
-def _label(method: str) -> str:
-    return METHOD_LABELS.get(method, method)
-
 def why_coffee_tie(results: pd.DataFrame, reading: str, seed: int) -> str:
     """The exact tie of the two coffee plans at gamma 0.9, and their reward per step."""
     umbrella, wet = coffee_plans()
@@ -210,7 +207,8 @@ def why_lock_in(results: pd.DataFrame, reading: str, seed: int) -> str:
         if values is None or empty is None:
             continue
         stuck = locked_in(values, best) & ~empty
-        parts.append(f"{_label(method)}: {int(empty.sum())} of {len(empty)} runs never finish "
+        parts.append(f"{method_label(method)}: {int(empty.sum())} of {len(empty)} runs never "
+                     "finish "
                      f"an episode (their tree stays empty), {int(stuck.sum())} of the others "
                      "are locked in")
     if not parts:
@@ -252,7 +250,7 @@ def why_bytes(results: pd.DataFrame, reading: str, seed: int) -> str:
             nbytes = per_run_mean(results, reading, domain, method, "tree_bytes")
             if size is None or nbytes is None or np.mean(size) <= 0:
                 continue
-            parts.append(f"{domain} {_label(method)} {np.mean(nbytes) / np.mean(size):.0f}")
+            parts.append(f"{domain} {method_label(method)} {np.mean(nbytes) / np.mean(size):.0f}")
     if not parts:
         return ""
     return ("Bytes per unit of size in this implementation (mean over episodes 2-end): "
@@ -270,7 +268,7 @@ def why_update_time(results: pd.DataFrame, reading: str, seed: int) -> str:
         size = per_run_mean(results, reading, "taxi", method, "tree_size", 11)
         if seconds is None or size is None or np.mean(size) <= 0:
             continue
-        parts.append(f"{_label(method)} {1e6 * np.mean(seconds) / np.mean(size):.2f} us")
+        parts.append(f"{method_label(method)} {1e6 * np.mean(seconds) / np.mean(size):.2f} us")
     if not parts:
         return ""
     steps = [episode_matrix(results, reading, "taxi", m, "steps") for m in ("est", "fest")]
@@ -295,7 +293,7 @@ def why_flat(results: pd.DataFrame, reading: str, seed: int) -> str:
             t, n, k = (c.mean(axis=0)[1:] for c in curves)
             if np.std(t) == 0 or np.std(n) == 0 or np.std(k) == 0:
                 continue
-            name = f"{domain} {_label(method)}"
+            name = f"{domain} {method_label(method)}"
             if (n.max() - n.min()) < SIZE_VARIES * n.mean():
                 flat.append(name)
                 continue
@@ -390,7 +388,7 @@ def why_threshold_shape(results: pd.DataFrame, reading: str, seed: int) -> str:
             halves = [name for name, ok in (
                 ("more dropping episodes", share_high.mean() > share_low.mean()),
                 ("a smaller largest drop", sharp_high.mean() < sharp_low.mean())) if ok]
-            parts.append(f"{domain} {_label(method)}: "
+            parts.append(f"{domain} {method_label(method)}: "
                          + (" and ".join(halves) if halves else "neither") + f" at x{high:g}")
     if not parts:
         return why_thresholds_not_swept(results, reading, seed)
@@ -414,7 +412,7 @@ def why_first_tree_episode(results: pd.DataFrame, reading: str, seed: int) -> st
                        & (results["method"] == method) & results["episode"].isin([1, 2])]
         if len(rows):
             shares = rows.groupby("episode")["truncated"].apply(lambda t: t.astype(bool).mean())
-            parts.append(f"{_label(method)}: episode 1 {shares.get(1, 0):.0%}, episode 2 "
+            parts.append(f"{method_label(method)}: episode 1 {shares.get(1, 0):.0%}, episode 2 "
                          f"{shares.get(2, 0):.0%}")
     if not parts:
         return ""
@@ -431,7 +429,7 @@ def why_pruning(results: pd.DataFrame, reading: str, seed: int) -> str:
             if values is None:
                 continue
             drops = first_drop(values)
-            parts.append(f"{domain} {_label(method)}: no significant drop in "
+            parts.append(f"{domain} {method_label(method)}: no significant drop in "
                          f"{int(np.isnan(drops).sum())} of {len(drops)} runs, mean size "
                          f"episode 2 {values[:, 1].mean():.0f}, episode 5 "
                          f"{values[:, 4].mean():.0f}, last {values[:, -1].mean():.0f}")
@@ -471,7 +469,7 @@ def why_truncated(results: pd.DataFrame, reading: str, measured: str = "") -> st
         for method in sorted(rows[rows["domain"] == domain]["method"].unique()):
             empty = never_finished(results, reading, domain, method)
             if empty is not None and empty.any():
-                parts.append(f"{domain} {_label(method)} {int(empty.sum())} of {len(empty)}")
+                parts.append(f"{domain} {method_label(method)} {int(empty.sum())} of {len(empty)}")
     if not parts:
         return ""
     return (f"Runs in which every episode hits max_steps{f' ({cap:,})' if cap else ''} under "
