@@ -3,8 +3,8 @@
 Supported: :class:`~fest.learning.qlearning.QTable`, :class:`~fest.learning.qlearning.QLearning`
 (settings, Q
 and eligibility traces), :class:`~fest.structures.est.ExtendedSequenceTree` and
-:class:`~fest.structures.factored_est.FactoredEST`, both decays (eager and lazy) and both F-EST
-modes.
+:class:`~fest.structures.factored_est.FactoredEST`, both decays (eager and lazy), both F-EST
+modes and both start-state stores.
 Every file is one JSON object ``{"format": "fest.<kind>", "version": 1, ...}``; the
 structure's Settings are stored and restored. Sizes are not stored: they are recomputed.
 
@@ -17,7 +17,11 @@ no recursion and every link points back to an item already read):
 - ``factored_est``: ``nodes`` likewise; a depth-1 node has ``leaves`` (rows ``[id, state,
   xi, R]``), a deeper one ``graph_nodes`` (rows ``[label, out labels]``) and ``entries``
   (rows ``[id, label, link id, diff or null, xi, R]``). Ids number leaves and entries in
-  file order; an entry's link is the id of a leaf or entry stored before it.
+  file order; an entry's link is the id of a leaf or entry stored before it. With
+  ``starts`` "delta", ``labels`` lists the interned graph labels in interning order and
+  ``records`` the start records, parents first (rows ``[parent, delta]``: ``parent`` the
+  index of the record linked to, -1 for a keyframe, whose delta is the whole state; else the
+  difference set as ``[variable, value]`` pairs); a leaf's state names its record.
 - Lazy decay: every psi or xi row ends with the stamp of its last write, the value is the
   raw stored one, and ``clock`` holds the update counts, so a loaded structure reads, decays
   and prunes exactly as the original does (same numbers, bit for bit).
@@ -189,9 +193,15 @@ def _fest_data(f: FactoredEST) -> Data:
             nodes.append(record)
             stack.append((len(nodes) - 1, child))
     variables = None if f.variables is None else [_variable_data(v) for v in f.variables]
-    return {"settings": f.settings.to_dict(), "mode": f.mode, "decay": f.decay,
+    data = {"settings": f.settings.to_dict(), "mode": f.mode, "decay": f.decay,
             "variables": variables, "n_variables": f.n_variables, "clock": f.clock,
-            "nodes": nodes}
+            "starts": f.starts, "nodes": nodes}
+    if f.starts == "delta":
+        labels, records = f.saved_starts()
+        data["labels"] = [list(label) for label in labels]
+        data["records"] = [[parent, [list(p) for p in delta] if parent >= 0 else list(delta)]
+                           for parent, delta in records]
+    return data
 
 
 def _variable_data(var: Any) -> Data:
@@ -413,10 +423,16 @@ def _read_fest(data: Data) -> FactoredEST:
         variables = [Variable(_field(v, "name", str, f"{where} variable"),
                               tuple(_field(v, "values", list, f"{where} variable")))
                      for v in variables]
+    starts = data.get("starts", "tree")  # files of before delta-coded starts hold trees
     f = FactoredEST(_read_settings(data, where), mode=_field(data, "mode", str, where),
                     variables=variables, decay=_field(data, "decay", str, where),
-                    n_variables=_field(data, "n_variables", (int, type(None)), where))
+                    n_variables=_field(data, "n_variables", (int, type(None)), where),
+                    starts=starts)
     _restore_clock(f, data, where)
+    if starts == "delta":
+        labels = [tuple(label) for label in _field(data, "labels", list, where)]
+        with _located(where):
+            f.restore_starts(labels, _read_records(data, where))
     lazy = f.decay == "lazy"
     items: list[StoredValue] = []  # by id
 
@@ -444,7 +460,25 @@ def _read_fest(data: Data) -> FactoredEST:
         return node
 
     _walk(data, where, f.root, attach)
+    if starts == "delta":
+        unlinked = f.unlinked_starts()
+        if unlinked:
+            raise SerializeError(f"{where}: start records {unlinked} are linked to by no leaf "
+                                 "or record")
     return f
+
+
+def _read_records(data: Data, where: str) -> list[tuple[int, tuple]]:
+    """The ``[parent, delta]`` rows of delta-coded start records, as tuples."""
+    records = []
+    for row in _rows(data, "records", 2, where):
+        parent, delta = row
+        if not is_int(parent) or not isinstance(delta, list) or (
+                parent >= 0 and not all(isinstance(p, list) for p in delta)):
+            raise SerializeError(f"{where}: start record {row!r} is not [parent, delta]")
+        records.append((parent, tuple(delta) if parent < 0 else
+                        tuple(tuple(p) for p in delta)))
+    return records
 
 
 def _read_entries(f: FactoredEST, node: DiffNode, record: Data, lazy: bool,

@@ -4,6 +4,7 @@ files)."""
 from __future__ import annotations
 
 import functools
+import io
 import json
 import os
 import subprocess
@@ -19,6 +20,7 @@ import fest
 from fest.errors import InvalidSettingsError, ResultsError, UnknownNameError
 from fest.experiments import results
 from fest.experiments import runs as experiments
+from fest.experiments.reproduction import NOTEBOOK_RESULTS, PLANS
 from fest.experiments.results import load_results, read_run, run_path, write_run
 from fest.experiments.runs import (
     TIMING_COLUMNS,
@@ -83,6 +85,30 @@ def test_run_one_recomputes_any_run_alone():
     assert learner.learner.Q.table.keys() == learners[2].learner.Q.table.keys()
     assert all(np.array_equal(learner.learner.Q[k], learners[2].learner.Q[k])
                for k in learner.learner.Q.table)
+
+
+@pytest.mark.parametrize("reading", ["working", "literal"])
+def test_runs_reproduce_the_committed_notebook_results(reading):
+    """The learners still take the steps, rewards and sizes the committed results hold.
+
+    Notebook 09 and the claims read data/results/notebook/results.csv; recomputing the
+    first episodes of run 1 (the second run: its env is made afresh) of every base method
+    must give them again, at the file's 4 significant digits.
+    """
+    committed = pd.read_csv(NOTEBOOK_RESULTS, keep_default_na=False)
+    plan = PLANS["quick"]
+    columns = ["steps", "reward", "reward_per_step", "tree_size", "active_steps", "truncated"]
+    for domain in ("coffee", "taxi", "room"):
+        for method in ("q", "est", "fest"):
+            stored = committed[(committed.reading == reading) & (committed.domain == domain)
+                               & (committed.method == method) & (committed.run == 1)]
+            got = run(domain, method, runs=2, episodes=6, seed=plan.seed,
+                      settings=plan.settings(reading), progress=False)
+            got = pd.read_csv(io.StringIO(got[got.run == 1].to_csv(index=False,
+                                                                   float_format="%.4g")))
+            pd.testing.assert_frame_equal(got[columns],
+                                          stored[columns].head(6).reset_index(drop=True),
+                                          check_dtype=False, obj=f"{method} on {domain}")
 
 
 def room_factory(**options):

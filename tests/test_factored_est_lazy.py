@@ -10,6 +10,7 @@ the actions_at answer of every state and the cursor's steps along every continua
 from __future__ import annotations
 
 import math
+import weakref
 
 import numpy as np
 import pytest
@@ -57,7 +58,24 @@ def test_lazy_decay_matches_multiplying_every_value_at_every_update(decay, thres
             stamps[key] = (value, clock.touch(key, value))
         for key, (value, stamp) in stamps.items():
             assert math.isclose(clock.read(value, stamp), eager[key], rel_tol=REL, abs_tol=0)
-    assert len(clock._heap) <= 2 * len(clock) + 65  # stale records are compacted away
+    assert len(clock._heap) <= len(clock) + len(clock) // 4 + 65  # stale ones compacted away
+
+
+def test_a_forgotten_key_is_not_kept_alive_by_the_clock():
+    """A removed item (and what it references) is garbage once its structure forgets it."""
+    class Key:
+        pass
+
+    clock = LazyDecay(0.9, 0.01)
+    keys = [Key() for _ in range(10)]
+    for key in keys:
+        clock.touch(key, 5.0)
+    refs = [weakref.ref(key) for key in keys[:5]]
+    for key in keys[:5]:
+        clock.forget(key)
+    del key, keys[:5]
+    assert all(ref() is None for ref in refs)
+    assert len(clock) == 5 and clock.advance() == []
 
 
 def test_a_value_written_once_reads_exactly_as_repeated_multiplication():

@@ -90,27 +90,29 @@ def test_est_round_trip_continues_identically(decay, decay_every, base, before, 
 # -- Factored-EST -----------------------------------------------------------------------
 
 @pytest.mark.parametrize("decay", ["eager", "lazy"])
-@pytest.mark.parametrize("mode", ["thesis", "exact"])
+@pytest.mark.parametrize("mode, starts", [("thesis", "tree"), ("exact", "tree"),
+                                          ("thesis", "delta"), ("exact", "delta")])
 @settings(max_examples=15, deadline=None)
 @given(base=fest_lazy.SETTINGS, before=fest_lazy.OPS, after=fest_lazy.OPS)
-def test_fest_round_trip_continues_identically(decay, mode, base, before, after):
+def test_fest_round_trip_continues_identically(decay, mode, starts, base, before, after):
     s = base.replace(decay_every="history")
-    f = FactoredEST(s, mode=mode, decay=decay)
+    f = FactoredEST(s, mode=mode, decay=decay, starts=starts)
     for op in before:
         for step in steps_of(op, s):
             apply(f, step)
     copy = round_trip(f)
-    assert (copy.mode, copy.decay, copy.settings) == (mode, decay, s)
+    assert (copy.mode, copy.decay, copy.starts, copy.settings) == (mode, decay, starts, s)
     assert copy.size(detail=True) == f.size(detail=True)
     check_continues_identically(f, copy, fest_picture, after, s)
 
 
 @pytest.mark.parametrize("decay", ["eager", "lazy"])
 @pytest.mark.parametrize("mode", ["thesis", "exact"])
-def test_fest_of_a_learner_run_with_variables_survives_a_file(tmp_path, decay, mode):
+@pytest.mark.parametrize("starts", ["tree", "delta"])
+def test_fest_of_a_learner_run_with_variables_survives_a_file(tmp_path, decay, mode, starts):
     s = READINGS["working"].replace(xi_decay=0.9, psi_decay=0.8)
     env = fest.make("coffee")  # boolean and string value labels
-    f = FactoredEST(s, mode=mode, variables=env.variables, decay=decay)
+    f = FactoredEST(s, mode=mode, variables=env.variables, decay=decay, starts=starts)
     learner = Learner(env, s, f, np.random.default_rng(1))
     for e in range(4):
         learner.run_episode(seed=3 if e == 0 else None)

@@ -261,8 +261,9 @@ def run(domain: EnvSpec, method: str, runs: int, episodes: int, seed: int,
     True
     """
     check_method(method)
-    if isinstance(domain, str):
-        make_env(domain, domain_options)  # fail fast on an unknown name or option
+    # a named domain is built here, to fail fast on an unknown name or option, and that env
+    # serves the first run: one model build per run
+    first = make_env(domain, domain_options) if isinstance(domain, str) else None
     runs = check_int("runs", runs, minimum=1)
     tables, learners = [], []
     episodes = check_int("episodes", episodes, minimum=1)
@@ -271,8 +272,10 @@ def run(domain: EnvSpec, method: str, runs: int, episodes: int, seed: int,
                    desc=f"{method} on {name}") as bar:
         for r in range(runs):
             bar.set_postfix_str(f"run {r + 1}/{runs}", refresh=False)
-            table, learner = run_one(domain, method, r, episodes, seed, settings,
-                                     domain_options, on_episode=bar.update, pairing=pairing,
+            spec, options = (first, None) if r == 0 and first is not None \
+                else (domain, domain_options)
+            table, learner = run_one(spec, method, r, episodes, seed, settings, options,
+                                     on_episode=bar.update, pairing=pairing,
                                      measure_bytes=measure_bytes)
             tables.append(table)
             if keep:

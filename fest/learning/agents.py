@@ -18,7 +18,7 @@ from fest.domains import make
 from fest.errors import InvalidSettingsError, UnknownNameError
 from fest.learning.episode import EpisodeResult
 from fest.learning.hexq import HEXQ
-from fest.learning.policies import factored_epsilon_greedy
+from fest.learning.policies import choose
 from fest.learning.qlearning import QLearning
 from fest.learning.spiti import SPITI
 from fest.learning.texdyna import TeXDYNA
@@ -165,10 +165,9 @@ class Learner:
                     cursor = None
             if a is None:  # lines 14-23
                 # unchecked: epsilon is a validated setting, Q rows finite (QLearning.update)
-                choice = factored_epsilon_greedy(s, self.structure, q.values(s), st.epsilon,
-                                                 self.rng, check=False)
-                a = choice.action
-                if choice.meta:
+                a, meta, _ = choose(s, self.structure, q.values(s).tolist(), st.epsilon,
+                                    self.rng)
+                if meta:
                     start = time.perf_counter()
                     cursor = self.structure.activate(s, a)  # type: ignore[union-attr]
                     active_seconds += time.perf_counter() - start

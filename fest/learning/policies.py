@@ -3,9 +3,9 @@
 Every function takes the action values of one state and a ``numpy.random.Generator``; ties
 between maximal values are broken uniformly at random (Alg. 14 line 18).
 
-The public functions check their input; the learning loop calls
-:func:`factored_epsilon_greedy` per step with ``check=False`` and values it keeps valid itself
-(its epsilon is a validated Settings field, its Q rows finite vectors), since the checks were
+The public functions check their input; the learning loop calls :func:`choose`, the unchecked
+form of :func:`factored_epsilon_greedy`, per step with values it keeps valid itself (its
+epsilon is a validated Settings field, its Q rows finite vectors), since the checks were
 about half of a Q-learning step.
 """
 
@@ -24,6 +24,7 @@ __all__ = [
     "Choice",
     "boltzmann",
     "boltzmann_probabilities",
+    "choose",
     "epsilon_greedy",
     "factored_epsilon_greedy",
     "greedy",
@@ -218,7 +219,16 @@ def factored_epsilon_greedy(state: tuple[int, ...], structure: _Structure | None
     if check:
         check_real("epsilon", epsilon, low=0.0, high=1.0)
         q_values = _values(q_values)
-    values = q_values.tolist()
+    return Choice(*choose(state, structure, q_values.tolist(), epsilon, rng))
+
+
+def choose(state: tuple[int, ...], structure: _Structure | None, values: list[float],
+           epsilon: float, rng: np.random.Generator) -> tuple[int, bool, float]:
+    """:func:`factored_epsilon_greedy` unchecked, as ``(action, meta, value)``.
+
+    The learning loop's form, per step: ``values`` (a list, appended to) holds Q(s, .) as
+    Python floats, ``epsilon`` is in [0, 1], and no :class:`Choice` is made.
+    """
     n_actions = len(values)
     choices = structure.actions_at(state) if structure is not None else []
     if choices:
@@ -229,5 +239,5 @@ def factored_epsilon_greedy(state: tuple[int, ...], structure: _Structure | None
     else:
         k = _greedy(values, rng)
     if k == n_actions:
-        return Choice(int(meta_action), True, float(meta_value))
-    return Choice(k, False, float(values[k]))
+        return int(meta_action), True, float(meta_value)
+    return k, False, float(values[k])

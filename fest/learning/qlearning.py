@@ -96,9 +96,10 @@ class QLearning:
     def next_action(self, state: State, action: int) -> None:
         """Tell the learner the action about to be taken in ``state``: cut traces if exploratory.
 
-        Call it for every action, whoever chose it (epsilon-greedy or the tree).
+        Call it for every action, whoever chose it (epsilon-greedy or the tree). With
+        ``lambda_ == 0`` there are no traces, and nothing to do.
         """
-        if not self.is_greedy(state, action):
+        if self.settings.lambda_ != 0 and not self.is_greedy(state, action):
             self.traces.clear()
 
     def update(self, state: State, action: int, reward: float, next_state: State,
@@ -137,9 +138,11 @@ class QLearning:
         s = self.settings
         # plain floats: the same IEEE arithmetic without numpy's per-scalar overhead
         target = reward if terminated else reward + s.gamma * max(self.Q[next_state].tolist())
-        delta = target - self.Q[state].item(action)
+        row = self.Q[state]
+        q_sa = row.item(action)
+        delta = target - q_sa
         if s.lambda_ == 0:  # Alg. 3 line 8, no trace bookkeeping
-            self.Q[state][action] += s.alpha * delta
+            row[action] = q_sa + s.alpha * delta
             return delta
         key = (state, action)
         self.traces[key] = self.traces.get(key, 0.0) + 1.0

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import heapq
 import math
+from array import array
 from collections.abc import Hashable
 from typing import Any, NamedTuple
 
@@ -86,10 +87,11 @@ class LazyDecay:
         self.threshold = float(threshold)
         #: Number of updates so far; a value written now has stamp ``now``.
         self.now = 0
-        self._powers = [1.0]
-        self._heap: list[tuple[int, int, Hashable]] = []
-        # key -> [expiry of its live heap record, that record's sequence number, value as
-        # last written, stamp of that write]: one live record per key
+        self._powers = array("d", [1.0])  # 8 bytes a power: the table runs to ~log(threshold)
+        # A record is [expiry, sequence number, key, value as last written, stamp of that
+        # write], and it is its own heap entry (a list orders by expiry, then by the unique
+        # sequence number, and never compares keys); one live record per key.
+        self._heap: list[list[Any]] = []
         self._live: dict[Hashable, list[Any]] = {}
         self._seq = 0
         self._one: tuple[int | None] | None = None  # (expiry of 1.0 written at update 0,)
@@ -152,7 +154,7 @@ class LazyDecay:
         until that record's expiry (the common case: psi and xi only grow at a write) the
         record is kept as it is, and :meth:`advance` recomputes the expiry when it pops;
         otherwise a new record replaces it (the old one becomes stale, and the queue is
-        compacted when stale records outnumber live ones).
+        compacted when stale records reach a quarter of the live ones).
         """
         live = self._live.get(key)
         now = self.now
@@ -161,7 +163,7 @@ class LazyDecay:
             powers = self._powers
             if last <= 0 or value * (powers[last] if last < len(powers) else self.power(last)) \
                     >= self.threshold:
-                live[2], live[3] = value, now
+                live[3], live[4] = value, now
                 return now
         return self._record(key, value, now)
 
@@ -200,17 +202,25 @@ class LazyDecay:
             self._live.pop(key, None)
             return stamp
         self._seq += 1
-        self._live[key] = [when, self._seq, value, stamp]
-        heapq.heappush(self._heap, (when, self._seq, key))
-        if len(self._heap) > 2 * len(self._live) + 64:
+        record = self._live[key] = [when, self._seq, key, value, stamp]
+        heapq.heappush(self._heap, record)
+        # compacting when stale records reach a quarter of the live ones: amortised O(1)
+        if len(self._heap) > len(self._live) + len(self._live) // 4 + 64:
             live = self._live
-            self._heap = [r for r in self._heap if live.get(r[2], (0, 0))[1] == r[1]]
+            self._heap = [r for r in self._heap if live.get(r[2]) is r]
             heapq.heapify(self._heap)
+            self._live = dict(live)  # a dict keeps the table of its largest size; a copy fits
         return stamp
 
     def forget(self, key: Hashable) -> None:
-        """Drop ``key`` (its item was removed); unknown keys are ignored."""
-        self._live.pop(key, None)
+        """Drop ``key`` (its item was removed); unknown keys are ignored.
+
+        Its record stays in the heap until it pops or the heap is compacted, but without
+        the key, so that a removed item (and whatever it references) is not kept alive.
+        """
+        record = self._live.pop(key, None)
+        if record is not None:
+            record[2] = None
 
     def advance(self) -> list[Hashable]:
         """One update: ``now += 1``; return the keys that expire at it, in queue order.
@@ -226,19 +236,19 @@ class LazyDecay:
         expired = []
         heap, live = self._heap, self._live
         while heap and heap[0][0] <= now:
-            _, seq, key = heapq.heappop(heap)
-            record = live.get(key)
-            if record is None or record[1] != seq:
+            record = heapq.heappop(heap)
+            key = record[2]
+            if key is None or live.get(key) is not record:
                 continue  # stale: forgotten, or replaced by a newer record
-            when = self.expiry(record[2], record[3])
+            when = self.expiry(record[3], record[4])
             if when is None:
                 del live[key]
             elif when <= now:
                 del live[key]
                 expired.append(key)
             else:
-                record[0] = when
-                heapq.heappush(heap, (when, seq, key))
+                record[0] = when  # out of the heap: its order may change
+                heapq.heappush(heap, record)
         return expired
 
 

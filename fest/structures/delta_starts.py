@@ -23,6 +23,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterator, Sequence
 
+from fest.errors import InvalidModelError
 from fest.structures.initial_tree import Leaf, StartStore
 
 __all__ = ["KEYFRAME_EVERY", "DeltaStarts", "StartRecords"]
@@ -143,6 +144,53 @@ class StartRecords:
             self.delta[rid] = ()
             self._free.append(rid)
             rid = parent
+
+    def restore(self, records: Sequence[tuple[int, tuple]]) -> None:
+        """Rebuild the records of an empty store (loading a saved structure).
+
+        Parameters
+        ----------
+        records : sequence of (int, tuple)
+            ``(parent, delta)`` per record, each parent before its children: ``parent``
+            the position in ``records`` of the record it links to, or -1 for a keyframe;
+            ``delta`` the keyframe's state, or the difference set (its labels are
+            interned). Record ``i`` gets id ``i``; the leaves add their links when they are
+            inserted (:meth:`DeltaStarts.insert` finds their records).
+
+        Raises
+        ------
+        InvalidModelError
+            If the store holds records, a parent is not an earlier record, a chain is
+            :data:`KEYFRAME_EVERY` links long, or two records hold one state.
+        """
+        if self.parent:
+            raise InvalidModelError("only an empty store of records can be restored")
+        labels = self._labels
+        for i, (parent, delta) in enumerate(records):
+            if not -1 <= parent < i:
+                raise InvalidModelError(f"record {i} links to {parent}, not an earlier record")
+            depth = 0 if parent < 0 else self.depth[parent] + 1
+            if depth >= KEYFRAME_EVERY:
+                raise InvalidModelError(f"record {i} is {depth} links from its keyframe, "
+                                        f"more than {KEYFRAME_EVERY - 1}")
+            if parent >= 0:
+                delta = tuple(labels.setdefault(pair, pair) for pair in delta)
+                self.refs[parent] += 1
+            self.parent.append(parent)
+            self.delta.append(tuple(delta))
+            self.depth.append(depth)
+            self.refs.append(0)
+            state = self.decode(i)
+            if self.find(state) is not None:
+                raise InvalidModelError(f"records {self.find(state)} and {i} both hold {state}")
+            self._index.setdefault(hash(state), []).append(i)
+            self._last = None
+            self._units += len(delta) + (parent >= 0)
+
+    def unlinked(self) -> list[int]:
+        """The ids of live records that no leaf or record links to (none after any change
+        but a :meth:`restore` whose leaves are not all inserted)."""
+        return [rid for rid in self.records() if self.refs[rid] == 0]
 
     def records(self) -> Iterator[int]:
         """The ids of the live records."""

@@ -327,7 +327,8 @@ class ExtendedSequenceTree(SequenceBase):
         state = tuple(state)
         found = [(a, edge.child.continuation[state].R)
                  for a, edge in self.root.children.items() if state in edge.child.continuation]
-        return sorted(found, key=lambda pair: (-pair[1], pair[0]))
+        # most states start one sequence or none: nothing to sort (this runs every step)
+        return sorted(found, key=lambda pair: (-pair[1], pair[0])) if len(found) > 1 else found
 
     def activate(self, state: State, action: int) -> Cursor:
         """Start following the root child reached by ``action`` (the agent then takes it).

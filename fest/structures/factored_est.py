@@ -437,6 +437,74 @@ class FactoredEST(SequenceBase):
             self._dependents.get(entry.link, {}).pop(entry, None)
 
     # -- restoring a saved structure ----------------------------------------------------
+    def saved_starts(self) -> tuple[list[tuple[int, ...]], list[tuple[int, tuple]]]:
+        """The interned labels and start records, as :meth:`restore_starts` takes them.
+
+        Records are numbered parents first (by chain depth, then state), so that each
+        links to an earlier one and equal stores give equal lists whatever their ids.
+
+        Raises
+        ------
+        InvalidModelError
+            If the structure does not use ``starts="delta"``.
+        """
+        records = self._records
+        if records is None:
+            raise InvalidModelError("only a structure with starts='delta' has start records")
+        order = sorted(records.records(),
+                       key=lambda rid: (records.depth[rid], records.decode(rid)))
+        position = {rid: i for i, rid in enumerate(order)}
+        rows = [(position[records.parent[rid]] if records.parent[rid] >= 0 else -1,
+                 records.delta[rid]) for rid in order]
+        return list(self._labels), rows
+
+    def restore_starts(self, labels: Sequence[tuple[int, ...]],
+                       records: Sequence[tuple[int, tuple]]) -> None:
+        """Rebuild the interned labels and start records of delta-coded starts (loading).
+
+        Call it on the empty structure, before :meth:`restore_tree`; every record must then
+        get a leaf or a record linked to it (:meth:`restore_leaf`).
+
+        Parameters
+        ----------
+        labels : sequence of tuple
+            The interned graph labels (``(variable, value)`` pairs, and ``()``), in the
+            order they were interned.
+        records : sequence of (int, tuple)
+            As :meth:`fest.structures.delta_starts.StartRecords.restore`.
+
+        Raises
+        ------
+        InvalidModelError
+            If the structure does not use ``starts="delta"``, is not empty, or a record
+            does not fit (:meth:`~fest.structures.delta_starts.StartRecords.restore`).
+        InvalidStateError
+            If a record's state does not fit the structure's variables.
+        """
+        if self._records is None:
+            raise InvalidModelError("only a structure with starts='delta' has start records")
+        if self.root.children or self._labels:
+            raise InvalidModelError("start records are restored into an empty structure")
+        n = self.n_variables
+        for label in labels:
+            label = tuple(label)
+            self._labels.setdefault(label, label)
+        for parent, delta in records:
+            pairs = [delta] if parent < 0 else delta
+            if n is None or any(len(p) != (n if parent < 0 else 2) for p in pairs) \
+                    or (parent >= 0 and not all(is_int(p[0]) and 0 <= p[0] < n
+                                                for p in pairs)):
+                raise InvalidModelError(f"record delta {delta!r} does not fit "
+                                        f"{n} variables")
+        self._records.restore(records)
+        for rid in self._records.records():
+            self._check_state(self._records.decode(rid))
+
+    def unlinked_starts(self) -> list[int]:
+        """Start records no leaf or record links to: none, except after
+        :meth:`restore_starts` while leaves are missing (empty with ``starts="tree"``)."""
+        return [] if self._records is None else self._records.unlinked()
+
     def restore_tree(self, action: int, psi: Saved) -> TreeNode:
         """Rebuild a root edge to an empty decision tree (loading a saved structure).
 
@@ -494,6 +562,8 @@ class FactoredEST(SequenceBase):
         state = self._check_state(state)
         if node.content.lookup(state, check=False) is not None:
             raise InvalidModelError(f"leaf {state} appears twice")
+        if self._records is not None and self._records.find(state) is None:
+            raise InvalidModelError(f"leaf {state} has no start record")
         units = self._content_units(node)
         leaf = node.content.insert(state, float(R), self.settings.alpha, check=False)
         self._units += self._content_units(node) - units
@@ -619,7 +689,8 @@ class FactoredEST(SequenceBase):
             leaf = edge.child.content.lookup(state, check=False)
             if leaf is not None:
                 found.append((action, leaf.R))
-        return sorted(found, key=lambda p: (-p[1], p[0]))
+        # most states start one sequence or none: nothing to sort (this runs every step)
+        return sorted(found, key=lambda p: (-p[1], p[0])) if len(found) > 1 else found
 
     def activate(self, state: Sequence[int], action: int) -> FactoredCursor:
         """Start following the decision tree reached by ``action`` from ``state`` (Alg. 13).
