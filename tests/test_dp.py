@@ -5,7 +5,13 @@ import pytest
 from hypothesis import given, settings
 
 from fest.errors import InvalidMDPError
-from fest.models.dp import greedy_policy, policy_evaluation, policy_iteration, value_iteration
+from fest.models.dp import (
+    greedy_policy,
+    iterative_policy_evaluation,
+    policy_evaluation,
+    policy_iteration,
+    value_iteration,
+)
 from fest.models.mdp import MDP
 from tests.mdp_strategies import mdps
 
@@ -65,6 +71,35 @@ def test_inplace_sweep_reaches_the_same_values(mdp):
     gs = value_iteration(mdp, theta=1e-11, inplace=True)
     np.testing.assert_allclose(gs.values, sync.values, atol=1e-8)
     assert gs.iterations <= sync.iterations + 1
+
+
+@settings(max_examples=40)
+@given(mdps())
+def test_iterative_policy_evaluation_approaches_the_linear_solve(mdp):
+    """Alg. 1's sweeps against the linear solve of Eq. 2.1, for the greedy policy of V*."""
+    policy = value_iteration(mdp, theta=1e-11).policy
+    exact = policy_evaluation(mdp, policy)
+    V, converged = iterative_policy_evaluation(mdp, policy, theta=1e-12)
+    assert converged
+    np.testing.assert_allclose(V, exact, atol=1e-8)
+    assert np.all(V[mdp.terminal] == 0)
+    # one sweep from zeros is r_pi, in place: the first state's value is its reward
+    one, _ = iterative_policy_evaluation(mdp, policy, theta=1e-12, max_sweeps=1)
+    first = int(np.flatnonzero(~mdp.terminal)[0]) if (~mdp.terminal).any() else None
+    if first is not None:
+        assert one[first] == pytest.approx(mdp.r[policy[first], first])
+
+
+def test_iterative_policy_evaluation_validates() -> None:
+    m = MDP(P=[[[0.5, 0.5], [0.0, 1.0]]], R=[[1.0, 0.0]], gamma=1.0, terminal=[1])
+    with pytest.raises(InvalidMDPError, match="theta"):
+        iterative_policy_evaluation(m, np.array([0, 0]), theta=0)
+    with pytest.raises(InvalidMDPError, match="policy"):
+        iterative_policy_evaluation(m, np.array([0.0, 0.0]))
+    with pytest.raises(InvalidMDPError, match="V0"):
+        iterative_policy_evaluation(m, np.array([0, 0]), V0=np.zeros(3))
+    V, converged = iterative_policy_evaluation(m, np.array([0, 0]), theta=1e-9, max_sweeps=2)
+    assert not converged and V[0] == pytest.approx(1.5)  # 1, then 1 + 0.5 * 1
 
 
 def test_hand_solved_two_state_mdp():

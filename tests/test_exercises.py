@@ -50,28 +50,6 @@ def test_bellman_backup_lets_a_student_stub_raise():
         ex.check_bellman_backup(stub)
 
 
-def test_greedy_policy(mdp):
-    V = np.array([1.0, 2.0, 0.0])
-    Q = mdp.q_values(V)
-    right = Q.argmax(axis=0)
-    assert ex.check_greedy_policy(mdp, V, right)
-    wrong = right.copy()
-    wrong[0] = 1 - wrong[0]
-    verdict = ex.check_greedy_policy(mdp, V, wrong)
-    assert not verdict and "argmax" in verdict.hint
-    assert not ex.check_greedy_policy(mdp, V, [0, 5, 0])
-
-
-def test_policy_value(mdp):
-    policy = np.array([0, 0, 0])
-    # by hand: V1 = 0.5*10 + 0.5*0.9*V1 -> V1 = 5/0.55; V0 = 1.8 + 0.9*(0.2 V0 + 0.8 V1)
-    v1 = 5 / 0.55
-    v0 = (1.8 + 0.72 * v1) / (1 - 0.18)
-    assert ex.check_policy_value(mdp, policy, [v0, v1, 0.0])
-    assert not ex.check_policy_value(mdp, policy, [v0, v1 + 1, 0.0])
-    assert not ex.check_policy_value(mdp, policy, [v0, v1])
-
-
 def test_optimal_start_value():
     import fest
     from fest.models.dp import value_iteration

@@ -230,26 +230,35 @@ def test_decays_until_pruned_fn():
 
 # --- 01: the value of a policy, taxi's valid states --------------------------------------
 
-def evaluate(mdp, policy, *, terminal=True, transposed=False, use_gamma=True):
+def evaluate(mdp, policy, *, terminal=True, transposed="", use_gamma=True):
     n = mdp.n_states
     P = np.array([[mdp.P[policy[s], s, t] for t in range(n)] for s in range(n)])
     r = np.array([(mdp.P[policy[s], s] * mdp.R[policy[s], s]).sum() for s in range(n)])
-    if transposed:
-        P = P.T
+    if transposed == "before zeroing":
+        P = P.T.copy()
     if terminal:
         P[mdp.terminal], r[mdp.terminal] = 0.0, 0.0
+    if transposed == "after zeroing":
+        P = P.T
     V = np.zeros(n)
     for _ in range(5000):  # iterate the Bellman equation (another route than a solve)
         V = r + (mdp.gamma if use_gamma else 0.999) * P @ V
     return V
 
 
+@pytest.mark.parametrize("options,hint", [
+    ({"terminal": False}, "terminal states"),
+    ({"transposed": "before zeroing"}, "transposed"),
+    ({"transposed": "after zeroing"}, "transposed"),
+])
+def test_policy_value_fn_mistakes(options, hint):
+    verdict = ex.check_policy_value_fn(lambda m, p: evaluate(m, p, **options), n_cases=5)
+    not_yet(verdict, hint)
+    generic(verdict)
+
+
 def test_policy_value_fn():
     assert ex.check_policy_value_fn(evaluate, n_cases=5)
-    not_yet(ex.check_policy_value_fn(lambda m, p: evaluate(m, p, terminal=False), n_cases=5),
-            "terminal states")
-    not_yet(ex.check_policy_value_fn(lambda m, p: evaluate(m, p, transposed=True),
-                                     n_cases=5), "transposed")
     zeros = ex.check_policy_value_fn(lambda m, p: np.zeros(m.n_states), n_cases=5)
     generic(zeros)
     assert "one per state" in ex.check_policy_value_fn(lambda m, p: np.zeros(4)).message
@@ -273,7 +282,87 @@ def test_taxi_valid_fn():
     def no_delivery(s, d):
         return is_valid(s, d) and not (s[1] == s[0] == "RGBY".index(d))
     not_yet(ex.check_taxi_valid_fn(no_delivery), "delivered state is missing")
-    generic(ex.check_taxi_valid_fn(lambda s, d: False))
+    not_yet(ex.check_taxi_valid_fn(lambda s, d: False), "accepts no combination")
+    generic(ex.check_taxi_valid_fn(lambda s, d: s[1] == 4))
+    assert "Pass =" not in ex.check_taxi_valid_fn(lambda s, d: s[1] == 4).hint  # no rule
+
+
+# --- 02: the greedy policy, policy evaluation by iteration -------------------------------
+
+def greedy(mdp, V, *, sign=1.0, gamma=None, reward=True, future=True):
+    g = mdp.gamma if gamma is None else gamma
+    n = mdp.n_states
+    Q = np.array([[sum(mdp.P[a, s, t] * ((mdp.R[a, s, t] if reward else 0.0)
+                                         + (g * V[t] if future else 0.0)) for t in range(n))
+                   for s in range(n)] for a in range(mdp.n_actions)])
+    return [int(np.argmax(sign * Q[:, s])) for s in range(n)]  # a list: also right
+
+
+@pytest.mark.parametrize("options,hint", [
+    ({"sign": -1.0}, "smallest Q"),
+    ({"gamma": 1.0}, "gamma is missing"),
+    ({"reward": False}, "immediate reward is missing"),
+    ({"future": False}, "V is not used"),
+])
+def test_greedy_policy_fn_mistakes(options, hint):
+    verdict = ex.check_greedy_policy_fn(lambda m, V: greedy(m, V, **options))
+    not_yet(verdict, hint)
+    generic(verdict)
+
+
+def test_greedy_policy_fn_right_and_degenerate():
+    assert ex.check_greedy_policy_fn(greedy)
+    # any maximiser: the last action of largest Q instead of the first
+    assert ex.check_greedy_policy_fn(lambda m, V: [
+        m.n_actions - 1 - int(np.argmax(m.q_values(V)[::-1, s])) for s in range(m.n_states)])
+    generic(ex.check_greedy_policy_fn(lambda m, V: np.zeros(m.n_states, dtype=int)))
+    assert "wrong axis" in ex.check_greedy_policy_fn(
+        lambda m, V: m.q_values(V).argmax(axis=1)).message
+    assert "action indices in" in ex.check_greedy_policy_fn(
+        lambda m, V: [m.n_actions] * m.n_states).message
+
+
+def sweeps(mdp, policy, theta, *, inplace=False, terminal=True, use_gamma=True, late=0,
+           early=False, transposed=False):
+    n = mdp.n_states
+    P = np.array([[mdp.P[policy[s], s, t] for t in range(n)] for s in range(n)])
+    P = P.T if transposed else P
+    r = np.array([mdp.r[policy[s], s] for s in range(n)])
+    g = mdp.gamma if use_gamma else 1.0
+    V = [0.0] * n
+    while True:
+        old = list(V)
+        source = V if inplace else old
+        for s in range(n):
+            V[s] = 0.0 if terminal and mdp.terminal[s] else \
+                r[s] + g * sum(P[s, t] * source[t] for t in range(n))
+        if max(abs(a - b) for a, b in zip(V, old, strict=True)) < theta:
+            if late:
+                late -= 1
+                continue
+            return old if early else V
+
+
+@pytest.mark.parametrize("options,hint", [
+    ({"terminal": False}, "never backed up"),
+    ({"use_gamma": False}, "gamma is missing"),
+    ({"early": True}, "one sweep short"),
+    ({"late": 1}, "one sweep too many"),
+    ({"inplace": True, "early": True}, "one sweep short"),
+    ({"transposed": True}, "transposed"),
+])
+def test_iterative_evaluation_fn_mistakes(options, hint):
+    verdict = ex.check_iterative_evaluation_fn(lambda *a: sweeps(*a, **options))
+    not_yet(verdict, hint)
+    generic(verdict)
+
+
+def test_iterative_evaluation_fn_right_and_degenerate():
+    assert ex.check_iterative_evaluation_fn(sweeps)
+    assert ex.check_iterative_evaluation_fn(lambda *a: sweeps(*a, inplace=True))
+    # a linear solve gives V^pi itself, not the iterate at theta
+    not_yet(ex.check_iterative_evaluation_fn(lambda m, p, theta: evaluate(m, p)), "V^pi itself")
+    generic(ex.check_iterative_evaluation_fn(lambda m, p, theta: np.zeros(m.n_states)))
 
 
 # --- 08: HEXQ's variable order, the first optimal episode --------------------------------
@@ -316,14 +405,36 @@ def test_first_optimal_episode_fn():
     generic(ex.check_first_optimal_episode_fn(lambda s, o: 3))
 
 
-# --- 10 and 11: units of a tuple, DBN parents --------------------------------------------
+# --- 10 and 11: the size of an EST, DBN parents ------------------------------------------
 
-def test_continuation_units_fn():
-    assert ex.check_continuation_units_fn(lambda env: len(env.variables) + 2)
-    not_yet(ex.check_continuation_units_fn(lambda env: len(env.variables)), "xi and its return")
-    not_yet(ex.check_continuation_units_fn(lambda env: len(env.base_env.variables) + 2),
-            "distractors are part")
-    generic(ex.check_continuation_units_fn(lambda env: 38))
+def est_units(histories, *, merge=True, share=True, xi_r=2, edge=3):
+    edges, tuples, steps = set(), [], 0
+    for h in histories:
+        for i in range(len(h)):
+            edges.add(tuple(h.actions[:i + 1]))
+            tuples.append((tuple(h.actions[:i + 1]), h.states[i]))
+            steps += 1
+    kept = set(tuples) if merge else tuples
+    return edge * (len(edges) if share else steps) + sum(len(s) + xi_r for _, s in kept)
+
+
+@pytest.mark.parametrize("options,hint", [
+    ({"xi_r": 0}, "xi and its return R"),
+    ({"merge": False}, "same tuple"),
+    ({"share": False}, "share those edges"),
+    ({"edge": 1}, "an edge is 3 units"),
+])
+def test_est_units_fn_mistakes(options, hint):
+    verdict = ex.check_est_units_fn(lambda hs: est_units(hs, **options))
+    not_yet(verdict, hint)
+    generic(verdict)
+
+
+def test_est_units_fn_right_and_degenerate():
+    assert ex.check_est_units_fn(est_units)
+    # the formula of notebook 04, k + 2, is the size of one tuple only
+    generic(ex.check_est_units_fn(lambda hs: len(hs[0].states[0]) + 2 if hs else 0))
+    assert "whole number" in ex.check_est_units_fn(lambda hs: "many").message
 
 
 def parents(fmdp, action, variable, *, persist=True, root_only=False):
@@ -350,8 +461,11 @@ def test_parents_fn():
 # --- every implement-it check: n_cases, a stub, a crash ----------------------------------
 
 N_CASES = [ex.check_q_learning_loop, ex.check_probable_histories_fn, ex.check_history_diff_fn,
+           ex.check_apply_diff_fn, ex.check_tree_edges_fn,
+           ex.check_fest_size_fn, ex.check_conflation_share_fn,
            ex.check_add_state_diff, ex.check_factored_epsilon_greedy,
            ex.check_decays_until_pruned_fn, ex.check_policy_value_fn,
+           ex.check_greedy_policy_fn, ex.check_iterative_evaluation_fn,
            ex.check_variable_order_fn, ex.check_first_optimal_episode_fn,
            ex.check_bellman_backup, ex.check_merge_max, ex.check_regress_one]
 
@@ -363,7 +477,7 @@ def test_n_cases_is_refused_below_one(check):
 
 
 @pytest.mark.parametrize("check", [*N_CASES, ex.check_taxi_valid_fn,
-                                   ex.check_continuation_units_fn, ex.check_parents_fn])
+                                   ex.check_est_units_fn, ex.check_parents_fn])
 def test_a_stub_propagates_and_a_crash_is_a_verdict(check):
     def stub(*args):
         raise NotImplementedError

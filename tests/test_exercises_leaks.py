@@ -15,7 +15,7 @@ from fest.models.factored import Variable
 from fest.models.mdp import MDP
 from fest.settings import Settings
 from fest.structures.factored_est import FactoredEST
-from fest.structures.history import History, history_diff
+from fest.structures.history import History
 from fest.teaching import exercises as ex
 
 MDP3 = MDP(P=[[[0.2, 0.8, 0.0], [0.0, 0.5, 0.5], [0, 0, 1]],
@@ -51,17 +51,6 @@ CASES = {
                                     "1.8", "without weighting"),
     "expected reward, other": (lambda: ex.check_expected_reward(MDP3, 0, 0, 1.0),
                                "1.8", "weight each next state"),
-    "greedy, one state wrong": (lambda: ex.check_greedy_policy(
-        MDP3, V_PI, np.where(MDP3.q_values(V_PI).argmax(0) == 0, 1, 0) * [1, 1, 0]),
-        f"{MDP3.q_values(V_PI)[:, 0].max():.4f}", "argmax"),
-    "greedy, out of range": (lambda: ex.check_greedy_policy(MDP3, V_PI, [0, 5, 0]),
-                             "[1, 0", "action indices"),
-    "policy value, off": (lambda: ex.check_policy_value(MDP3, POLICY, V_PI + np.array([0, 1, 0])),
-                          f"{V_PI[1]:.4f}", "terminal states are 0"),
-    "policy value, short": (lambda: ex.check_policy_value(MDP3, POLICY, V_PI[:2]),
-                            f"{V_PI[0]:.4f}", "expected 3 values"),
-    "policy value, all zeros": (lambda: ex.check_policy_value(MDP3, POLICY, np.zeros(3)),
-                                f"{V_PI[0]:.4f}", "solve it"),
     "Q update, target": (lambda: ex.check_q_update(1.0, 2.0, [3.0, 5.0], 0.1, 0.9, 6.5),
                          "1.55", "step alpha"),
     "Q update, mean": (lambda: ex.check_q_update(1.0, 2.0, [3.0, 5.0], 0.1, 0.9, 1.46),
@@ -76,39 +65,6 @@ CASES = {
     "stored return, last": (lambda: ex.check_est_stored_return(
         [History([(0,), (1,)], [1], [2.0]), History([(0,), (1,)], [1], [6.0])],
         Settings(alpha=0.25), (1,), (0,), 6.0), "3", "does not replace"),
-    "state diff, old values": (lambda: ex.check_state_diff(
-        (2, 2, 3, 0), (1, 4, 3, 0), [(0, 2), (1, 2)]), "(0, 1), (1, 4)", "old values"),
-    "state diff, extra": (lambda: ex.check_state_diff(
-        (2, 2, 3, 0), (1, 4, 3, 0), [(0, 1), (1, 4), (2, 3)]), "(0, 1), (1, 4)}",
-        "only the variables"),
-    "replayed state, off by one": (lambda: ex.check_replayed_state(
-        history_diff(History([(0, 0), (1, 0), (1, 1), (1, 2)], [0, 1, 1], [0.0] * 3)), 2,
-        (1, 2)), "(1, 1)", "off by one"),
-    "replayed state, other": (lambda: ex.check_replayed_state(
-        history_diff(History([(0, 0), (1, 0), (1, 1), (1, 2)], [0, 1, 1], [0.0] * 3)), 2,
-        (0, 2)), "(1, 1)", "apply the first k"),
-    "factored count, flat": (lambda: ex.check_factored_count(
-        History([(0, 0, 0), (1, 0, 0), (1, 1, 0)], [0, 1], [0.0, 0.0]), 9), "7", "flat"),
-    "factored count, half": (lambda: ex.check_factored_count(
-        History([(0, 0), (1, 0), (1, 1)], [0, 1], [0.0, 0.0]), 4), "6", "two things"),
-    "tree edges, no sharing": (lambda: ex.check_tree_edges(
-        [(0, 1, 2), (0, 1, 3), (1, 1, 2)], 9), "7", "shared prefix"),
-    "tree edges, other": (lambda: ex.check_tree_edges([(0, 1, 2), (0, 1, 3), (1, 1, 2)], 6),
-                          "7", "walk each state"),
-    "F-EST size, EST": (lambda: ex.check_fest_size(
-        History([(2, 2, 2, 3), (2, 2, 3, 3), (2, 2, 3, 2)], [2, 1], [-1.0, -1.0]), 18),
-        "21", "EST size"),
-    "F-EST size, other": (lambda: ex.check_fest_size(
-        History([(2, 2, 2, 3), (2, 2, 3, 3), (2, 2, 3, 2)], [2, 1], [-1.0, -1.0]), 20),
-        "21", "graph node 2"),
-    "conflation, percent": (lambda: ex.check_conflation_share(fest_of(
-        History([(0, 0), (1, 0), (1, 1), (0, 0)], [0, 0, 0], [0.0] * 3),
-        History([(0, 0), (2, 0), (2, 2), (0, 0)], [0, 0, 0], [0.0] * 3)), 50), "0.5",
-        "percentage"),
-    "conflation, other": (lambda: ex.check_conflation_share(fest_of(
-        History([(0, 0), (1, 0), (1, 1), (0, 0)], [0, 0, 0], [0.0] * 3),
-        History([(0, 0), (2, 0), (2, 2), (0, 0)], [0, 0, 0], [0.0] * 3)), 0.25), "0.5",
-        "divide by all graph entries"),
     "level-1 exits, moves": (lambda: ex.check_level1_exits(
         TaxiLocEnv(), "loc", {(23, "pickup"), (20, "putdown"), (22, "east")}),
         "[(20, 'putdown'), (23, 'pickup')]", "moves"),

@@ -12,8 +12,9 @@ from fest.checks import check_int
 from fest.errors import InvalidMDPError
 from fest.models.mdp import MDP
 
-__all__ = ["Solution", "greedy_policy", "policy_evaluation", "policy_iteration", "shortest_steps",
-           "solve_domain", "start_state_value", "value_iteration"]
+__all__ = ["Solution", "greedy_policy", "iterative_policy_evaluation", "policy_evaluation",
+           "policy_iteration", "shortest_steps", "solve_domain", "start_state_value",
+           "value_iteration"]
 
 #: A policy change in Alg. 1 line 17 needs this much improvement; without it two actions of
 #: equal value can swap forever and ``stable`` never becomes true.
@@ -229,6 +230,41 @@ def policy_iteration(mdp: MDP, theta: float = 1e-10, max_iterations: int = 10_00
             return Solution(V, policy, rounds, True, tuple(deltas))
         policy = np.where(improve, best, policy)
     return Solution(V, policy, max_iterations, False, tuple(deltas))
+
+
+def iterative_policy_evaluation(mdp: MDP, policy: np.ndarray, theta: float = 1e-10,
+                                V0: np.ndarray | None = None,
+                                max_sweeps: int = 100_000) -> tuple[np.ndarray, bool]:
+    """The policy evaluation of Alg. 1 (lines 6-14): sweeps of ``V(s) <- r_pi(s) + gamma
+    sum_s' P_pi(s, s') V(s')`` in place, in state order, until a sweep changes no value by
+    more than ``theta``.
+
+    Terminal states keep 0. Starts from ``V0`` (default zeros).
+
+    Returns
+    -------
+    (ndarray, bool)
+        The values after the last sweep, and whether a sweep's largest change fell to
+        ``theta`` or below within ``max_sweeps``.
+
+    Raises
+    ------
+    InvalidMDPError
+        For a bad policy, ``theta <= 0``, ``max_sweeps < 1`` or ``V0`` of the wrong shape.
+
+    Examples
+    --------
+    >>> m = MDP(P=[[[0.5, 0.5], [0.0, 1.0]]], R=[[1.0, 0.0]], gamma=1.0, terminal=[1])
+    >>> V, converged = iterative_policy_evaluation(m, np.array([0, 0]), theta=1e-3)
+    >>> round(float(V[0]), 3), converged  # the exact value is 2 (policy_evaluation)
+    (1.999, True)
+    """
+    _check_solver_args(mdp, theta, 1)
+    check_int("max_sweeps", max_sweeps, minimum=1, error=InvalidMDPError)
+    policy = _check_policy(mdp, policy)
+    V = _initial_values(mdp, V0)
+    _, converged = _iterative_evaluation(mdp, policy, V, theta, max_sweeps)
+    return V, converged
 
 
 def _iterative_evaluation(mdp: MDP, policy: np.ndarray, V: np.ndarray, theta: float,

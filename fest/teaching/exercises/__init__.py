@@ -17,12 +17,10 @@ from __future__ import annotations
 from fest.teaching.exercises.base import NotYet, Verdict
 from fest.teaching.exercises.capstone import check_many_lamps, check_memory_claim
 from fest.teaching.exercises.est import (
+    check_apply_diff_fn,
     check_est_stored_return,
-    check_factored_count,
     check_history_diff_fn,
     check_probable_histories_fn,
-    check_replayed_state,
-    check_state_diff,
 )
 from fest.teaching.exercises.experiments import (
     check_bootstrap_ci,
@@ -32,12 +30,12 @@ from fest.teaching.exercises.experiments import (
 from fest.teaching.exercises.factored_est import (
     SequenceStub,
     check_add_state_diff,
-    check_conflation_share,
+    check_conflation_share_fn,
     check_contains_fn,
     check_decays_until_pruned_fn,
     check_factored_epsilon_greedy,
-    check_fest_size,
-    check_tree_edges,
+    check_fest_size_fn,
+    check_tree_edges_fn,
 )
 from fest.teaching.exercises.hexq import (
     check_first_optimal_episode_fn,
@@ -47,8 +45,8 @@ from fest.teaching.exercises.hexq import (
 from fest.teaching.exercises.mdp import (
     check_bellman_backup,
     check_expected_reward,
-    check_greedy_policy,
-    check_policy_value,
+    check_greedy_policy_fn,
+    check_iterative_evaluation_fn,
     check_policy_value_fn,
     check_taxi_valid_fn,
 )
@@ -58,7 +56,7 @@ from fest.teaching.exercises.rl import (
     check_q_update,
 )
 from fest.teaching.exercises.scaling import (
-    check_continuation_units_fn,
+    check_est_units_fn,
     check_loglog_slope,
     check_optimal_start_value,
     check_parents_fn,
@@ -71,23 +69,24 @@ __all__ = [
     "SequenceStub",
     "Verdict",
     "check_add_state_diff",
+    "check_apply_diff_fn",
     "check_bellman_backup",
     "check_best_split",
     "check_boltzmann_probabilities",
     "check_bootstrap_ci",
     "check_chi_square",
-    "check_conflation_share",
+    "check_conflation_share_fn",
     "check_contains_fn",
-    "check_continuation_units_fn",
     "check_decays_until_pruned_fn",
     "check_est_stored_return",
+    "check_est_units_fn",
     "check_expected_reward",
-    "check_factored_count",
     "check_factored_epsilon_greedy",
-    "check_fest_size",
+    "check_fest_size_fn",
     "check_first_optimal_episode_fn",
-    "check_greedy_policy",
+    "check_greedy_policy_fn",
     "check_history_diff_fn",
+    "check_iterative_evaluation_fn",
     "check_level1_exits",
     "check_loglog_slope",
     "check_many_lamps",
@@ -96,16 +95,13 @@ __all__ = [
     "check_merge_max",
     "check_optimal_start_value",
     "check_parents_fn",
-    "check_policy_value",
     "check_policy_value_fn",
     "check_probable_histories_fn",
     "check_q_learning_loop",
     "check_q_update",
     "check_regress_one",
-    "check_replayed_state",
-    "check_state_diff",
     "check_taxi_valid_fn",
-    "check_tree_edges",
+    "check_tree_edges_fn",
     "check_variable_order_fn",
     "check_window_means",
 ]

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from fest.checks import is_int
+from fest.structures.history import History
 
 __all__ = ["NotYet", "Verdict"]
 
@@ -98,11 +99,6 @@ def as_float(answer: object) -> float | None:
     return value if np.isfinite(value) else None
 
 
-def not_whole(name: str, answer: object) -> Verdict:
-    """The verdict of exercise ``name`` on an ``answer`` that should be a whole number."""
-    return Verdict(name, False, f"expected a whole number, got {answer!r}")
-
-
 def call(name: str, fn: Callable[..., Any], args: tuple, usage: str) -> tuple[Any, Verdict | None]:
     """``(fn(*args), None)``, or ``(None, verdict)`` saying what went wrong in a student's
     function (a stub's NotImplementedError propagates: the exercise is not answered yet)."""
@@ -140,10 +136,20 @@ class Diagnosis:
         return Verdict(name, False, f"{self.where}, which is not {what}", hint)
 
 
+class AnyOf(tuple):
+    """Several answers that count as one: a reference with more than one right form, or a
+    mistake that can be made in more than one way (:func:`check_function` tries each)."""
+
+
+def _matches(same: Callable[[Any, Any], bool], got: Any, want: Any) -> bool:
+    return any(same(got, w) for w in want) if isinstance(want, AnyOf) else same(got, want)
+
+
 @dataclass
 class Case:
     """One hidden input of an implement-it check: the arguments, the reference answer and
-    the answers of the usual mistakes (hint -> wrong answer, None when it does not apply)."""
+    the answers of the usual mistakes (hint -> wrong answer, None when it does not apply;
+    either may be an :class:`AnyOf`)."""
 
     label: str
     args: tuple
@@ -183,10 +189,38 @@ def check_function(name: str, fn: Callable[..., Any], cases: Iterable[Case], *, 
             got = read(out, case)
         except ValueError as err:
             return Verdict(name, False, f"on {case.label} {err}", usage)
-        if not same(got, case.expected):
+        if not _matches(same, got, case.expected):
             diagnosis.add(f"on {case.label} your function gives a result",
                           [hint for hint, wrong in case.mistakes.items()
-                           if wrong is not None and same(got, wrong)])
+                           if wrong is not None and _matches(same, got, wrong)])
     if diagnosis:
         return diagnosis.verdict(name, what, otherwise)
     return Verdict(name, True, passed)
+
+
+def random_episode(env: Any, seed: int, max_steps: int) -> History:
+    """A seeded episode of ``env`` under uniformly random actions, at most ``max_steps``
+    long (the hidden inputs of several checks)."""
+    rng = np.random.default_rng(seed)
+    s, _ = env.reset(seed=seed)
+    states, actions, rewards = [s], [], []
+    while len(actions) < max_steps and not env.is_terminal(s):
+        a = int(rng.integers(len(env.actions)))
+        s, r, *_ = env.step(a)
+        states.append(s)
+        actions.append(a)
+        rewards.append(float(r))
+    return History(states, actions, rewards)
+
+
+def random_histories(rng: np.random.Generator, n: int, width: int) -> list[History]:
+    """Seeded random histories over few states (so that states recur) with small rewards."""
+    out = []
+    for _ in range(n):
+        length = int(rng.integers(1, 10))
+        pool = [tuple(int(v) for v in rng.integers(0, 3, size=width))
+                for _ in range(int(rng.integers(2, 5)))]
+        states = [pool[int(rng.integers(len(pool)))] for _ in range(length + 1)]
+        out.append(History(states, [int(a) for a in rng.integers(0, 4, size=length)],
+                           [float(v) for v in rng.integers(-2, 6, size=length)]))
+    return out

@@ -10,7 +10,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from fest.checks import check_int, is_int
+from fest.checks import check_int
 from fest.domains import make
 from fest.structures.est import ExtendedSequenceTree
 from fest.structures.history import (
@@ -21,10 +21,17 @@ from fest.structures.history import (
     probable_histories,
     state_diff,
 )
-from fest.teaching.exercises.base import Case, Verdict, as_float, check_function, not_whole
+from fest.teaching.exercises.base import (
+    Case,
+    Verdict,
+    as_float,
+    check_function,
+    random_episode,
+    random_histories,
+)
 
-__all__ = ["check_est_stored_return", "check_factored_count", "check_history_diff_fn",
-           "check_probable_histories_fn", "check_replayed_state", "check_state_diff"]
+__all__ = ["check_apply_diff_fn", "check_est_stored_return", "check_history_diff_fn",
+           "check_probable_histories_fn"]
 
 Paths = dict[tuple[int, ...], tuple[int, ...]]
 
@@ -71,106 +78,6 @@ def check_est_stored_return(histories, settings, sequence: object, state: object
     return Verdict(name, False, f"got {value:g}, not the stored R", hint)
 
 
-def _pairs(answer: object, variables) -> tuple[tuple[int, int], ...] | None:
-    """A difference set answer as sorted (variable, value) index pairs, or None if unreadable.
-
-    Accepted: index pairs, or (with ``variables``) a dict of variable name -> value label.
-    """
-    try:
-        if isinstance(answer, dict):
-            names = [v.name for v in variables]
-            pairs = [(names.index(k), variables[names.index(k)].values.index(v))
-                     for k, v in answer.items()]
-        else:
-            pairs = [(int(b), int(v)) for b, v in answer]  # type: ignore[union-attr]
-    except (TypeError, ValueError, AttributeError):
-        return None
-    return tuple(sorted(pairs))
-
-
-def check_state_diff(before: tuple, after: tuple, answer: object,
-                     variables=None) -> Verdict:
-    """Exercise: the difference set of one step (Alg. 8 lines 5-9).
-
-    ``answer`` lists the changed variables with their *new* values: ``(variable index,
-    value index)`` pairs, or with ``variables`` a dict ``{name: label}``.
-
-    Examples
-    --------
-    >>> check_state_diff((2, 2, 3, 0), (1, 4, 3, 0), [(0, 1), (1, 4)])
-    [correct] state diff: {(0, 1), (1, 4)} changed
-    """
-    name = "state diff"
-    expected = state_diff(tuple(before), tuple(after))
-    pairs = _pairs(answer, variables)
-    if pairs is None:
-        return Verdict(name, False, f"expected (variable, value) pairs or a dict of names, "
-                       f"got {answer!r}")
-    shown = "{" + ", ".join(map(str, expected)) + "}" if expected else "nothing"
-    if pairs == expected:
-        return Verdict(name, True, f"{shown} changed")
-    old = tuple((b, before[b]) for b, _ in expected)
-    if pairs == old:
-        hint = "you gave the old values: a difference set holds the values after the step"
-    elif set(expected) < set(pairs):
-        hint = "list only the variables whose value changed"
-    else:
-        hint = "compare the two states variable by variable; keep (variable, new value)"
-    return Verdict(name, False, f"got {pairs}, which is not the change", hint)
-
-
-def check_replayed_state(factored, k: int, answer: object) -> Verdict:
-    """Exercise: the state after ``k`` steps, rebuilt from a factored history.
-
-    Examples
-    --------
-    >>> from fest.structures.history import History, history_diff
-    >>> fh = history_diff(History([(0, 0), (1, 0), (1, 1)], [0, 1], [0.0, 0.0]))
-    >>> check_replayed_state(fh, 2, (1, 1))
-    [correct] replayed state: after 2 steps the state is (1, 1)
-    """
-    name = "replayed state"
-    states = apply_diff(factored).states
-    try:
-        state = tuple(int(v) for v in answer)  # type: ignore[union-attr]
-    except (TypeError, ValueError):
-        return Verdict(name, False, f"expected a state (a tuple of value indices), got {answer!r}")
-    if state == states[k]:
-        return Verdict(name, True, f"after {k} steps the state is {states[k]}")
-    hint = "start from the initial state and apply the first k difference sets in order"
-    if state in (states[k - 1] if k else None, states[k + 1] if k + 1 < len(states) else None):
-        hint = "off by one step: states[0] is the initial state, before any difference"
-    return Verdict(name, False, f"got {state}, not the state after {k} steps", hint)
-
-
-def check_factored_count(history, answer: object) -> Verdict:
-    """Exercise: stored values of a history in factored form (Alg. 8), actions and rewards aside.
-
-    The rule of notebook 05: the initial state stores its ``k`` values, every changed
-    variable stores 2 (which variable, its new value).
-
-    Examples
-    --------
-    >>> from fest.structures.history import History
-    >>> check_factored_count(History([(0, 0), (1, 0), (1, 1)], [0, 1], [0.0, 0.0]), 6)
-    [correct] factored count: 2 + 2 * 2 changes = 6
-    """
-    name = "factored count"
-    k = len(history.states[0])
-    changes = sum(len(diff) for _, diff, _ in history_diff(history).steps)
-    expected = k + 2 * changes
-    if not is_int(answer):
-        return not_whole(name, answer)
-    if answer == expected:
-        return Verdict(name, True, f"{k} + 2 * {changes} changes = {expected}")
-    hint = "the initial state's values, then (variable, value) for every change"
-    if answer == k * len(history.states):
-        hint = "that is the flat count: every state stores all its values"
-    elif answer == k + changes:
-        hint = "a change stores two things: which variable, and its new value"
-    return Verdict(name, False, f"{answer} is not the factored count", hint)
-
-
 def _best_paths(history: History, gamma: float, *, strict: bool = True) -> Paths:
     """Alg. 11 written out, as ``{state: actions}``; ``strict=False`` is the usual slip of
     replacing a stored path on a tie too."""
@@ -188,19 +95,6 @@ def _best_paths(history: History, gamma: float, *, strict: bool = True) -> Paths
 
 def _as_paths(history: History, gamma: float) -> Paths:
     return {p.states[0]: tuple(p.actions) for p in probable_histories(history, gamma)}
-
-
-def _random_histories(rng: np.random.Generator, n: int, width: int) -> list[History]:
-    """Seeded random histories over few states (so that states recur) with small rewards."""
-    out = []
-    for _ in range(n):
-        length = int(rng.integers(1, 10))
-        pool = [tuple(int(v) for v in rng.integers(0, 3, size=width))
-                for _ in range(int(rng.integers(2, 5)))]
-        states = [pool[int(rng.integers(len(pool)))] for _ in range(length + 1)]
-        out.append(History(states, [int(a) for a in rng.integers(0, 4, size=length)],
-                           [float(v) for v in rng.integers(-2, 6, size=length)]))
-    return out
 
 
 def _read_paths(out: object, case: Case) -> Paths:
@@ -250,7 +144,7 @@ def check_probable_histories_fn(probable: Callable[[History, float], object],
     """
     n = check_int("n_cases", n_cases, minimum=1)
     rng = np.random.default_rng(seed)
-    histories = [*_random_histories(rng, n, 1), History([(0,)], [], []),
+    histories = [*random_histories(rng, n, 1), History([(0,)], [], []),
                  History([(0,), (1,)], [2], [1.0]),
                  History([(0,), (1,), (0,), (2,)], [0, 1, 2], [0.0, 3.0, 0.0])]
     labels = [f"random history {i + 1}" for i in range(n)] + \
@@ -290,19 +184,8 @@ def check_probable_histories_fn(probable: Callable[[History, float], object],
 
 def _domain_episodes(seed: int) -> list[History]:
     """Short random-action episodes of taxi, coffee and room."""
-    out = []
-    for i, name in enumerate(("taxi", "coffee", "room")):
-        env, rng = make(name), np.random.default_rng(seed + i)
-        s, _ = env.reset(seed=seed + i)
-        states, actions, rewards = [s], [], []
-        while len(actions) < 25 and not env.is_terminal(s):
-            a = int(rng.integers(len(env.actions)))
-            s, r, *_ = env.step(a)
-            states.append(s)
-            actions.append(a)
-            rewards.append(float(r))
-        out.append(History(states, actions, rewards))
-    return out
+    return [random_episode(make(name), seed + i, 25)
+            for i, name in enumerate(("taxi", "coffee", "room"))]
 
 
 def _read_diffs(out: object, case: Case) -> list[tuple[tuple[int, int], ...]]:
@@ -347,7 +230,7 @@ def check_history_diff_fn(diff_history: Callable[[History], object], n_cases: in
     """
     n = check_int("n_cases", n_cases, minimum=1)
     rng = np.random.default_rng(seed)
-    histories = [*_random_histories(rng, n, 4), *_domain_episodes(seed),
+    histories = [*random_histories(rng, n, 4), *_domain_episodes(seed),
                  History([(1, 2)], [], [])]
     labels = [f"random history {i + 1}" for i in range(n)] + \
         ["a taxi episode", "a coffee episode", "a room episode", "a history without steps"]
@@ -376,3 +259,83 @@ def check_history_diff_fn(diff_history: Callable[[History], object], n_cases: in
         otherwise="for each step i keep (b, states[i + 1][b]) for the variables b where "
                   "states[i + 1] differs from states[i]",
         passed=f"every difference set matches Alg. 8 on {n + 4} histories")
+
+
+def _read_states(out: object, case: Case) -> list[tuple[int, ...]]:
+    if isinstance(out, History):
+        out = out.states
+    try:
+        return [tuple(int(v) for v in s) for s in out]  # type: ignore[union-attr]
+    except (TypeError, ValueError):
+        raise ValueError("expected a list of states, each a tuple of value indices") from None
+
+
+def check_apply_diff_fn(replay: Callable[[FactoredHistory], object], n_cases: int = 20,
+                        seed: int = 0) -> Verdict:
+    """Exercise: write ``replay(factored)``, the states that a factored history stands for
+    (the inverse of Alg. 8).
+
+    ``factored`` is a :class:`~fest.structures.history.FactoredHistory`: ``initial``, and
+    ``steps`` of ``(action, difference set, reward)``. The function returns the list of
+    states, the initial one first, each later one the state before it with the pairs
+    ``(variable, new value)`` of its step's difference set applied (a
+    :class:`~fest.structures.history.History` is accepted too). The reference is
+    :func:`fest.structures.history.apply_diff`, on the factored forms of ``n_cases`` seeded
+    random histories, random-action episodes of taxi, coffee and room, and a history
+    without steps.
+
+    Raises
+    ------
+    InvalidSettingsError
+        If ``n_cases`` is not an integer >= 1.
+
+    Examples
+    --------
+    >>> def replay(factored):
+    ...     state, states = list(factored.initial), [tuple(factored.initial)]
+    ...     for _, diff, _ in factored.steps:
+    ...         for b, v in diff:
+    ...             state[b] = v
+    ...         states.append(tuple(state))
+    ...     return states
+    >>> check_apply_diff_fn(replay)
+    [correct] replay: every state of 24 factored histories rebuilt
+    >>> check_apply_diff_fn(lambda factored: [factored.initial] * (len(factored) + 1)).hint
+    "your states never change: apply each step's difference set"
+    """
+    n = check_int("n_cases", n_cases, minimum=1)
+    rng = np.random.default_rng(seed + 1)
+    histories = [*random_histories(rng, n, 4), *_domain_episodes(seed + 1),
+                 History([(1, 2)], [], [])]
+    labels = [f"random history {i + 1}" for i in range(n)] + \
+        ["a taxi episode", "a coffee episode", "a room episode", "a history without steps"]
+    cases = []
+    for label, h in zip(labels, histories, strict=True):
+        fh = history_diff(h)
+        S = apply_diff(fh).states
+        alone = [_applied(fh.initial, d) for _, d, _ in fh.steps]
+        cases.append(Case(label, (fh,), S, {
+            "the initial state is missing: the list starts with it, before any difference":
+                S[1:],
+            "the last state is missing: one state after each difference set":
+                S[:-1],
+            "each difference set is applied to the initial state: apply it to the state "
+            "before it": [S[0], *alone],
+            "all your states are the last one: they share one list, copy the state before "
+            "you change it": [S[-1]] * len(S),
+            "your states never change: apply each step's difference set": [S[0]] * len(S),
+        }))
+    return check_function(
+        "replay", replay, cases,
+        usage="call it as replay(factored) and return the list of states",
+        read=_read_states, what="the states of the history",
+        otherwise="none of the usual slips explains it: replay a short factored history by "
+                  "hand and compare state by state",
+        passed=f"every state of {n + 4} factored histories rebuilt")
+
+
+def _applied(state: tuple[int, ...], diff) -> tuple[int, ...]:
+    out = list(state)
+    for b, v in diff:
+        out[b] = v
+    return tuple(out)

@@ -17,102 +17,277 @@ from fest.settings import Settings
 from fest.structures.diff_graph import EMPTY, DifferenceGraph
 from fest.structures.est import ExtendedSequenceTree
 from fest.structures.factored_est import FactoredEST, conflation_share
+from fest.structures.history import History, history_diff
 from fest.structures.initial_tree import InitialStateTree
 from fest.teaching.exercises.base import (
     Case,
     Verdict,
     as_float,
     check_function,
-    not_whole,
+    random_histories,
     read_whole,
 )
 
-__all__ = ["SequenceStub", "check_add_state_diff", "check_conflation_share", "check_contains_fn",
-           "check_decays_until_pruned_fn", "check_factored_epsilon_greedy", "check_fest_size",
-           "check_tree_edges"]
+__all__ = ["SequenceStub", "check_add_state_diff", "check_conflation_share_fn",
+           "check_contains_fn", "check_decays_until_pruned_fn", "check_factored_epsilon_greedy",
+           "check_fest_size_fn", "check_tree_edges_fn"]
 
 Label = tuple[int, ...]
 Links = dict[Label, frozenset[Label]]
 
 
-def check_tree_edges(states, answer: object) -> Verdict:
-    """Exercise: edges of the decision tree of initial states holding ``states`` (Sec. 3.1).
+def _random_states(rng: np.random.Generator) -> list[tuple[int, ...]]:
+    """A few states of 2 to 6 variables over small domains: prefixes are shared, some states
+    repeat."""
+    n = int(rng.integers(2, 7))
+    pool = [tuple(int(v) for v in rng.integers(0, 3, size=n))
+            for _ in range(int(rng.integers(1, 7)))]
+    return [pool[int(rng.integers(len(pool)))] for _ in range(int(rng.integers(1, 9)))]
 
-    Examples
-    --------
-    >>> check_tree_edges([(0, 1), (0, 2)], 3)
-    [correct] tree edges: 3 edges for 2 states
-    """
-    name = "tree edges"
-    states = [tuple(s) for s in states]
+
+def _tree_edges(states: Sequence[tuple[int, ...]]) -> int:
     tree = InitialStateTree(len(states[0]))
     for s in states:
         tree.insert(s, R=0.0, alpha=1.0)
-    expected = tree.n_edges
-    if not is_int(answer):
-        return not_whole(name, answer)
-    if answer == expected:
-        return Verdict(name, True, f"{expected} edges for {len(tree)} states")
-    hint = "walk each state from the root: only the first value where it leaves the tree " \
-        "and the values after it need new edges"
-    if answer == len(set(states)) * len(states[0]):
-        hint = "a shared prefix is stored once: states with the same first values share edges"
-    return Verdict(name, False, f"{answer} is not the number of edges", hint)
+    return tree.n_edges
 
 
-def check_fest_size(history, answer: object, mode: str = "thesis") -> Verdict:
-    """Exercise: the size (units: docs/internals.md#size-units) of a Factored-EST holding one
-    history.
+def check_tree_edges_fn(tree_edges: Callable[[list], object], n_cases: int = 20,
+                        seed: int = 0) -> Verdict:
+    """Exercise: write ``tree_edges(states)``, the number of edges of the decision tree of
+    initial states that holds ``states`` (Sec. 3.1).
+
+    The tree tests the variables in order, one level each; a state is a path from the root
+    to its leaf, one edge per variable value, and a prefix shared by several states is
+    stored once. The reference inserts the states into an
+    :class:`~fest.structures.initial_tree.InitialStateTree` and reads
+    :attr:`~fest.structures.initial_tree.InitialStateTree.n_edges`, on ``n_cases`` seeded
+    random lists of states (some repeated) plus one state, one state three times, and
+    states that differ only in their last variable.
+
+    Raises
+    ------
+    InvalidSettingsError
+        If ``n_cases`` is not an integer >= 1.
 
     Examples
     --------
-    >>> from fest.structures.history import History
-    >>> check_fest_size(History([(0, 0), (1, 0), (1, 1)], [0, 1], [0.0, 0.0]), 17)
-    [correct] F-EST size: 17 units (edges 6, tree_edges 4, leaves 2, graph_nodes 2, entries 3)
+    >>> def tree_edges(states):
+    ...     return len({s[:i] for s in states for i in range(1, len(s) + 1)})
+    >>> check_tree_edges_fn(tree_edges)
+    [correct] tree edges: the edges of Sec. 3.1's tree for 23 lists of states
+    >>> check_tree_edges_fn(lambda states: len(set(states)) * len(states[0])).hint[:24]
+    'a prefix shared by sever'
     """
-    name = "F-EST size"
+    n = check_int("n_cases", n_cases, minimum=1)
+    rng = np.random.default_rng(seed)
+    lists = [_random_states(rng) for _ in range(n)]
+    lists += [[(1, 0, 2)], [(1, 0, 2)] * 3, [(0, 1, 0, 0), (0, 1, 0, 1), (0, 1, 0, 2)]]
+    labels = [f"random states {i + 1}" for i in range(n)] + \
+        ["one state", "one state three times", "states that differ in the last variable"]
+    cases = []
+    for label, states in zip(labels, lists, strict=True):
+        expected, k = _tree_edges(states), len(states[0])
+        pairs = {(b, s[b]) for s in states for b in range(k)}
+        cases.append(Case(f"{label} ({len(states)} states of {k} variables)",
+                          (list(states),), expected, {
+            "a prefix shared by several states is stored once: their paths share those "
+            "edges": k * len(set(states)),
+            "a state inserted twice is one path, and shared prefixes are stored once":
+                k * len(states),
+            "you counted the nodes: the root has no edge above it": expected + 1,
+            "an edge is a value on a path: the same value below two different prefixes is "
+            "two edges": len(pairs),
+        }))
+    return check_function(
+        "tree edges", tree_edges, cases,
+        usage="call it as tree_edges(states) and return a whole number", read=read_whole,
+        what="the number of edges",
+        otherwise="none of the usual slips explains it: draw the tree of three states by "
+                  "hand and count",
+        passed=f"the edges of Sec. 3.1's tree for {n + 3} lists of states")
+
+
+def _one_history_units(history: History, mistake: str = "") -> int:
+    """The units of a Factored-EST holding ``history`` alone, counted part by part (with a
+    usual ``mistake``): an edge per action, the initial state's path and leaf, one graph
+    per later step."""
+    t, k = len(history), len(history.states[0])
+    if t == 0:
+        return 0
+    diffs = [d for _, d, _ in history_diff(history).steps]
+    stored = diffs if mistake == "last diff" else diffs[:-1]
+    units = (0 if mistake == "no edges" else 3 * t) + (k if mistake == "tree edge 1" else 2 * k)
+    units += 0 if mistake == "no leaf" else 2
+    for d in stored:
+        nodes = len(d) if mistake == "no empty" else max(len(d), 1)
+        links = 0 if mistake == "no links" else max(len(d) - 1, 0)
+        units += 2 * nodes + links + (0 if mistake == "no entries" or
+                                      (mistake == "no empty" and not d) else 3)
+    return units
+
+
+_SIZE_HINTS = {
+    "last diff": "the final state has no action: the step into it is not stored",
+    "no empty": "a step that changes nothing is stored too: in the node () of its graph, "
+                "with its entry",
+    "no links": "a difference set of several pairs links each pair to the next, 1 unit "
+                "per link",
+    "no leaf": "the initial state's leaf (xi, R) is 2 units",
+    "tree edge 1": "a decision-tree edge is 2 units (value, link)",
+    "no entries": "each graph holds an entry for the history (link, R, xi): 3 units",
+    "no edges": "every action is an edge of the structure: 3 units (action, psi, child "
+                "link)",
+}
+
+
+def check_fest_size_fn(fest_size: Callable[[History], object], n_cases: int = 20,
+                       seed: int = 0) -> Verdict:
+    """Exercise: write ``fest_size(history)``, the size in units of a Factored-EST (mode
+    "thesis") holding ``history`` alone (docs/internals.md#size-units).
+
+    The reference adds the history to a fresh :class:`~fest.structures.factored_est.FactoredEST`
+    and reads :meth:`~fest.structures.factored_est.FactoredEST.size`, on ``n_cases`` seeded
+    random histories (steps that change nothing, one or several variables) plus a history
+    without steps, one step, and a step that changes every variable.
+
+    Raises
+    ------
+    InvalidSettingsError
+        If ``n_cases`` is not an integer >= 1.
+
+    Examples
+    --------
+    >>> from fest.structures.history import history_diff
+    >>> def fest_size(history):
+    ...     if len(history) == 0:
+    ...         return 0
+    ...     units = 3 * len(history) + 2 * len(history.states[0]) + 2
+    ...     for _, d, _ in history_diff(history).steps[:-1]:
+    ...         units += 2 * max(len(d), 1) + max(len(d) - 1, 0) + 3
+    ...     return units
+    >>> check_fest_size_fn(fest_size)
+    [correct] F-EST size: the units of one stored history on 23 histories
+    """
+    n = check_int("n_cases", n_cases, minimum=1)
+    rng = np.random.default_rng(seed)
+    histories = [h for i in range(n) for h in random_histories(rng, 1, 2 + i % 4)]
+    histories += [History([(0, 1, 2)], [], []), History([(0, 1), (1, 1)], [2], [1.0]),
+                  History([(0, 0, 0), (1, 2, 1), (1, 2, 1), (0, 0, 0)], [0, 1, 0],
+                          [0.0, 1.0, 0.0])]
+    labels = [f"random history {i + 1}" for i in range(n)] + \
+        ["a history without steps", "one step", "a step that changes every variable"]
+    cases = []
+    for label, h in zip(labels, histories, strict=True):
+        f = FactoredEST(Settings())
+        f.add_history(h)
+        est = ExtendedSequenceTree(Settings())
+        est.add_history(h)
+        cases.append(Case(f"{label} ({len(h)} steps, {len(h.states[0])} variables)", (h,),
+                          f.size(), {
+            **{hint: _one_history_units(h, key) for key, hint in _SIZE_HINTS.items()},
+            "that is the EST size of the history: F-EST stores the initial state in a "
+            "decision tree and then only differences": est.size()}))
+    return check_function(
+        "F-EST size", fest_size, cases,
+        usage="call it as fest_size(history) and return a whole number", read=read_whole,
+        what="the size in units",
+        otherwise="none of the usual slips explains it: draw the structure of a two-step "
+                  "history and count its parts",
+        passed=f"the units of one stored history on {n + 3} histories")
+
+
+def _random_fest(rng: np.random.Generator, mode: str) -> FactoredEST:
+    """A small Factored-EST of histories that share their actions from one start and
+    diverge (so that thesis-mode entries stand for several paths), plus a few others."""
+    n = int(rng.integers(2, 4))
+    start = tuple(int(v) for v in rng.integers(0, 3, size=n))
+    actions = [int(a) for a in rng.integers(0, 2, size=int(rng.integers(2, 5)))]
     f = FactoredEST(Settings(), mode=mode)
-    f.add_history(history)
-    parts = f.size(detail=True)
-    expected = sum(parts.values())
-    if not is_int(answer):
-        return not_whole(name, answer)
-    if answer == expected:
-        shown = ", ".join(f"{k} {v}" for k, v in parts.items() if v)
-        return Verdict(name, True, f"{expected} units ({shown})")
-    est = ExtendedSequenceTree(Settings())
-    est.add_history(history)
-    hint = "edge 3, decision-tree edge 2, leaf 2, graph node 2, graph link 1, entry 3"
-    if answer == est.size():
-        hint = "that is the EST size; F-EST stores differences, not whole states"
-    return Verdict(name, False, f"{answer} units is not the size", hint)
+    for _ in range(int(rng.integers(1, 5))):
+        own = actions if rng.random() < 0.7 else \
+            [int(a) for a in rng.integers(0, 2, size=len(actions))]
+        states = [start, *(tuple(int(v) for v in rng.integers(0, 3, size=n)) for _ in own)]
+        f.add_history(History(states, own, [float(v) for v in rng.integers(-1, 3, size=len(own))]))
+    return f
 
 
-def check_conflation_share(structure, answer: object) -> Verdict:
-    """Exercise: the share of graph entries that stand for two or more concrete state paths.
+def _read_share(out: object, case: Case) -> float:
+    value = as_float(out)
+    if value is None:
+        raise ValueError(f"expected a number in [0, 1], got {out!r}")
+    return value
+
+
+def check_conflation_share_fn(share: Callable[[list], object], n_cases: int = 20,
+                              seed: int = 0) -> Verdict:
+    """Exercise: write ``share(continuations)``, the conflation share of a Factored-EST from
+    the list of its continuations (:meth:`~fest.structures.factored_est.FactoredEST.continuations`).
+
+    Each continuation is one concrete state path the structure answers for, with
+    ``stored``, the leaf (a path of one state) or graph entry at its end. The share is the
+    number of graph entries that two or more paths end in, divided by the number of graph
+    entries (0 when there are none). The reference is
+    :func:`fest.structures.factored_est.conflation_share` of the structure, on ``n_cases``
+    seeded random structures of diverging histories (a third of them in mode "exact",
+    share 0), plus one without graph entries and one holding a single history.
+
+    Raises
+    ------
+    InvalidSettingsError
+        If ``n_cases`` is not an integer >= 1.
 
     Examples
     --------
-    >>> from fest.structures.factored_est import FactoredEST
-    >>> from fest.structures.history import History
-    >>> from fest.settings import Settings
-    >>> f = FactoredEST(Settings())
-    >>> f.add_history(History([(0, 0), (1, 0), (1, 1), (0, 0)], [0, 0, 0], [0.0] * 3))
-    >>> check_conflation_share(f, 0)
-    [correct] conflation share: 0 of the graph entries
+    >>> from collections import Counter
+    >>> def share(continuations):
+    ...     paths = Counter(c.stored for c in continuations if len(c.states) > 1)
+    ...     return sum(k >= 2 for k in paths.values()) / len(paths) if paths else 0.0
+    >>> check_conflation_share_fn(share)
+    [correct] conflation share: the share of conflated entries of 22 structures
     """
-    name = "conflation share"
-    expected = conflation_share(structure)
-    value = as_float(answer)
-    if value is None:
-        return Verdict(name, False, f"expected a number in [0, 1], got {answer!r}")
-    if abs(value - expected) <= 1e-9:
-        return Verdict(name, True, f"{expected:.3g} of the graph entries")
-    hint = "count graph entries (not leaves) that answer for two or more state paths, " \
-        "divide by all graph entries"
-    if 1.0 < value <= 100.0 and abs(value / 100.0 - expected) <= 1e-9:
-        hint = "give a share in [0, 1], not a percentage"
-    return Verdict(name, False, f"got {value:g}, not the share", hint)
+    n = check_int("n_cases", n_cases, minimum=1)
+    rng = np.random.default_rng(seed)
+    structures = [_random_fest(rng, "exact" if i % 3 == 2 else "thesis") for i in range(n)]
+    for histories in ([History([(0, 0), (1, 0)], [0], [1.0])],
+                      [History([(0, 0), (1, 0), (1, 1), (0, 0)], [0, 0, 0], [0.0, 0.0, 1.0])]):
+        f = FactoredEST(Settings())
+        for h in histories:
+            f.add_history(h)
+        structures.append(f)
+    labels = [f"random structure {i + 1} (mode {s.mode})" for i, s in enumerate(structures)]
+    labels[n:] = ["a structure without graph entries", "a single history"]
+    cases = []
+    for label, f in zip(labels, structures, strict=True):
+        paths = list(f.continuations())
+        per_entry: dict[object, int] = {}
+        for c in paths:
+            per_entry[c.stored] = per_entry.get(c.stored, 0) + 1
+        entries = [c.stored for c in paths if len(c.states) > 1]
+        expected = conflation_share(f)
+        cases.append(Case(label, (list(paths),), expected, {
+            "give a share in [0, 1], not a percentage": 100 * expected if expected else None,
+            "count graph entries only: a path of one state ends in a leaf, not an entry":
+                sum(k >= 2 for k in per_entry.values()) / len(per_entry),
+            "divide by the number of graph entries": sum(
+                per_entry[e] >= 2 for e in set(entries)) if expected else None,
+            "that is the share of entries that stand for a single path": 1 - expected,
+            "count entries, not state paths: an entry that three paths end in is one "
+            "conflated entry": sum(per_entry[e] >= 2 for e in entries) / len(entries)
+                if entries else None,
+            "two paths already make an entry conflated": sum(
+                per_entry[e] > 2 for e in set(entries)) / len(set(entries))
+                if entries else None,
+        }))
+    return check_function(
+        "conflation share", share, cases,
+        usage="call it as share(continuations) and return a number in [0, 1]",
+        read=_read_share, same=lambda got, want: abs(got - want) <= 1e-9,
+        what="the conflation share",
+        otherwise="none of the usual slips explains it: list the paths of a two-history "
+                  "structure by hand and compare",
+        passed=f"the share of conflated entries of {n + 2} structures",
+        errors={ZeroDivisionError: "a structure without graph entries has share 0"})
 
 
 def _pruned_after(xi_decay: float, threshold: float) -> int:
@@ -490,9 +665,9 @@ def check_factored_epsilon_greedy(policy: Callable[..., object], n_cases: int = 
               "(action, meta)",
         read=lambda out, case: out, same=_same_distribution,
         what="the distribution of Alg. 14",
-        otherwise="candidates: every primitive a valued Q(s, a), plus a_M valued by the R of "
-                  "actions_at(state)[0]; explore uniformly with probability epsilon, else a "
-                  "best candidate, ties at random",
+        otherwise="the shares of (action, meta) differ from Alg. 14's, and none of the usual "
+                  "slips explains it: follow each branch (explore, greedy, ties, a_M) by hand "
+                  "on one case",
         passed=f"(action, meta) drawn as by Alg. 14 on {n + 2} cases")
 
 

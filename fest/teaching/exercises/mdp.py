@@ -8,12 +8,12 @@ import numpy as np
 
 from fest.checks import check_int
 from fest.domains.taxi import LANDMARKS, TaxiEnv
-from fest.models.dp import policy_evaluation
+from fest.models.dp import iterative_policy_evaluation, policy_evaluation
 from fest.models.mdp import MDP
-from fest.teaching.exercises.base import Case, Verdict, as_float, call, check_function
+from fest.teaching.exercises.base import AnyOf, Case, Verdict, as_float, call, check_function
 
-__all__ = ["check_bellman_backup", "check_expected_reward", "check_greedy_policy",
-           "check_policy_value", "check_policy_value_fn", "check_taxi_valid_fn"]
+__all__ = ["check_bellman_backup", "check_expected_reward", "check_greedy_policy_fn",
+           "check_iterative_evaluation_fn", "check_policy_value_fn", "check_taxi_valid_fn"]
 
 
 def _random_mdps(n: int, seed: int) -> list[MDP]:
@@ -105,75 +105,144 @@ def _backup_hint(mdp: MDP, V: np.ndarray, s: int, value: float) -> str:
     return "Q(s, a) = sum over s' of T(s, a, s') * (R + gamma * V(s')); take the max over a"
 
 
-def check_greedy_policy(mdp: MDP, V: np.ndarray, policy: object) -> Verdict:
-    """Exercise: the greedy policy of values ``V`` (Alg. 2 lines 12-14); any maximiser is right.
+def _q_variants(mdp: MDP, V: np.ndarray) -> dict[str, np.ndarray]:
+    """Q[a, s] of ``V`` and of the usual mistakes of computing it, by name."""
+    R = mdp.R if mdp.R.ndim == 3 else mdp.R[..., None]
+    future = mdp.P @ V
+    return {"right": mdp.q_values(V),
+            "argmin": -mdp.q_values(V),
+            "no gamma": mdp.r + future,
+            "no reward": mdp.gamma * future,
+            "no future": mdp.r,
+            "unweighted": R.sum(axis=2) + mdp.gamma * future,
+            "transposed": mdp.r + mdp.gamma * mdp.P.transpose(0, 2, 1) @ V}
+
+
+_GREEDY_HINTS = {
+    "argmin": "your actions have the smallest Q(s, a): the greedy action has the largest",
+    "no gamma": "gamma is missing: Q(s, a) discounts the value of the next state",
+    "no reward": "the immediate reward is missing from Q(s, a)",
+    "no future": "V is not used: Q(s, a) also counts the discounted value of the next state",
+    "unweighted": "the rewards R[a, s, s'] are added up without weighting them by "
+                  "P[a, s, s']",
+    "transposed": "P[a] is read transposed: P[a, s, s'] is the probability of s' after a "
+                  "in s",
+}
+
+
+def _attains_max(policy: np.ndarray, reference: tuple[np.ndarray, np.ndarray]) -> bool:
+    """Whether ``policy`` picks an action of largest ``Q`` in every non-terminal state
+    (``reference`` is ``(Q, terminal)``)."""
+    Q, terminal = reference
+    chosen = Q[policy, np.arange(Q.shape[1])]
+    return bool(np.all((chosen >= Q.max(axis=0) - 1e-9) | terminal))
+
+
+def _actions(out: object, case: Case) -> np.ndarray:
+    mdp = case.args[0]
+    try:
+        pi = np.asarray(out)
+        ok = pi.dtype.kind in "iub" or (pi.dtype.kind == "f" and np.all(pi == np.round(pi)))
+    except (TypeError, ValueError):
+        ok = False
+    if not ok or pi.ndim != 1:
+        raise ValueError("expected one action index (a whole number) per state")
+    if pi.shape != (mdp.n_states,):
+        raise ValueError(f"expected {mdp.n_states} action indices (one per state), got "
+                         f"{pi.size}: is the argmax over the wrong axis of Q[a, s]?")
+    if np.any((pi < 0) | (pi >= mdp.n_actions)):
+        raise ValueError(f"expected action indices in 0..{mdp.n_actions - 1}")
+    return pi.astype(int)
+
+
+def check_greedy_policy_fn(greedy: Callable[[MDP, np.ndarray], object], n_cases: int = 20,
+                           seed: int = 0) -> Verdict:
+    """Exercise: write ``greedy(mdp, V)``, the greedy policy of values ``V`` (Alg. 2 lines
+    12-14): in every state an action of largest ``Q(s, a)``.
+
+    Any maximiser counts, and terminal states may take any action. The reference is
+    :func:`fest.models.dp.greedy_policy` (through :meth:`~fest.models.mdp.MDP.q_values`), on
+    ``n_cases`` seeded random MDPs and values plus two edge cases: two identical actions
+    (every state tied) and values all zero.
+
+    Raises
+    ------
+    InvalidSettingsError
+        If ``n_cases`` is not an integer >= 1.
 
     Examples
     --------
-    >>> m = MDP(P=[[[1.0, 0.0], [0.0, 1.0]], [[0.0, 1.0], [0.0, 1.0]]],
-    ...         R=[[0.0, 0.0], [1.0, 0.0]], gamma=0.9, terminal=[1])
-    >>> check_greedy_policy(m, np.zeros(2), [1, 0])
-    [correct] greedy policy: every action attains the max of Q(s, .)
+    >>> def greedy(mdp, V):
+    ...     Q = (mdp.P * (mdp.R + mdp.gamma * V)).sum(axis=2)
+    ...     return Q.argmax(axis=0)
+    >>> check_greedy_policy_fn(greedy)
+    [correct] greedy policy: an action of largest Q(s, a) in every state of 22 MDPs
+    >>> check_greedy_policy_fn(lambda mdp, V: mdp.r.argmax(axis=0)).hint
+    'V is not used: Q(s, a) also counts the discounted value of the next state'
     """
-    name = "greedy policy"
-    try:
-        pi = np.asarray(policy, dtype=int).ravel()
-    except (TypeError, ValueError):
-        return Verdict(name, False, f"expected one action index per state, got {policy!r}")
-    if pi.shape != (mdp.n_states,) or np.any((pi < 0) | (pi >= mdp.n_actions)):
-        return Verdict(name, False, f"expected {mdp.n_states} action indices in "
-                       f"0..{mdp.n_actions - 1}, got {pi.tolist()}")
-    Q = mdp.q_values(np.asarray(V, dtype=float))
-    states = np.arange(mdp.n_states)
-    wrong = np.flatnonzero((Q[pi, states] < Q.max(axis=0) - 1e-9) & ~mdp.terminal)
-    if wrong.size:
-        s = int(wrong[0])
-        return Verdict(name, False, f"in state {mdp.states[s]} action {mdp.actions[pi[s]]} "
-                       "is worth less than another action",
-                       "pick argmax_a of Q(s, a), computed from V with one backup")
-    return Verdict(name, True, "every action attains the max of Q(s, .)")
+    n = check_int("n_cases", n_cases, minimum=1)
+    rng = np.random.default_rng(seed + 3)
+    mdps = _random_mdps(n, seed)
+    tied = _random_mdps(1, seed + 1)[0]
+    mdps += [MDP(np.concatenate([tied.P, tied.P]), np.concatenate([tied.R, tied.R]),
+                 gamma=tied.gamma, terminal=np.flatnonzero(tied.terminal)), mdps[0]]
+    labels = [f"random MDP {i + 1}" for i in range(n)] + ["two identical actions",
+                                                          "values all zero"]
+    cases = []
+    for label, mdp in zip(labels, mdps, strict=True):
+        V = rng.normal(size=mdp.n_states).round(1) if label != "values all zero" else \
+            np.zeros(mdp.n_states)
+        V[mdp.terminal] = 0.0
+        Q = _q_variants(mdp, V)
+        cases.append(Case(label, (mdp, V.copy()), (Q["right"], mdp.terminal),
+                          {hint: (Q[key], mdp.terminal) for key, hint in _GREEDY_HINTS.items()}))
+    return check_function(
+        "greedy policy", greedy, cases,
+        usage="call it as greedy(mdp, V) and return one action index per state",
+        read=_actions, same=_attains_max, what="a greedy policy of V",
+        otherwise="in some state your action is worth less than another one, and none of "
+                  "the usual slips explains it: compute Q(s, a) of one state by hand and "
+                  "compare",
+        passed=f"an action of largest Q(s, a) in every state of {n + 2} MDPs")
 
 
-def check_policy_value(mdp: MDP, policy: np.ndarray, values: object) -> Verdict:
-    """Exercise: the value of a fixed policy (Bellman equation 2.1), e.g. by a linear solve.
-
-    Examples
-    --------
-    >>> m = MDP(P=[[[0.5, 0.5], [0.0, 1.0]]], R=[[1.0, 0.0]], gamma=1.0, terminal=[1])
-    >>> check_policy_value(m, np.array([0, 0]), [2.0, 0.0])
-    [correct] policy value: V^pi solves the Bellman equation (2.1)
-    """
-    name = "policy value"
-    expected = policy_evaluation(mdp, np.asarray(policy))
-    try:
-        v = np.asarray(values, dtype=float).ravel()
-    except (TypeError, ValueError):
-        return Verdict(name, False, f"expected one number per state, got {values!r}")
-    if v.shape != expected.shape:
-        return Verdict(name, False, f"expected {expected.size} values, got {v.size}")
-    if np.allclose(v, expected, atol=1e-4):
-        return Verdict(name, True, "V^pi solves the Bellman equation (2.1)")
-    s = int(np.argmax(np.abs(v - expected)))
-    return Verdict(name, False, f"state {mdp.states[s]}: {v[s]:.4f} is not V^pi",
-                   "V = r_pi + gamma P_pi V: solve it, or iterate it until it stops changing; "
-                   "terminal states are 0")
-
-
-def _solve_variant(mdp: MDP, policy: np.ndarray, mistake: str) -> np.ndarray | None:
-    """V of ``policy`` computed with a usual ``mistake`` (None if the system is singular)."""
+def _policy_system(mdp: MDP, policy: np.ndarray, mistake: str = ""
+                   ) -> tuple[np.ndarray, np.ndarray, float]:
+    """``(P_pi, r_pi, gamma)`` of ``policy`` as a usual ``mistake`` builds them ("" for the
+    right system; "transposed" transposes before zeroing the terminal rows)."""
     states = np.arange(mdp.n_states)
     P, r = mdp.P[policy, states].copy(), mdp.r[policy, states].copy()
-    gamma = 1.0 if mistake == "no gamma" else mdp.gamma
-    if mistake == "unweighted":
-        r = mdp.R[policy, states].sum(axis=1) if mdp.R.ndim == 3 else r
+    if mistake == "unweighted" and mdp.R.ndim == 3:
+        r = mdp.R[policy, states].sum(axis=1)
     if mistake == "transposed":
-        P = P.T
+        P = P.T.copy()
     if mistake != "terminal":
         P[mdp.terminal], r[mdp.terminal] = 0.0, 0.0
+    return P, r, 1.0 if mistake == "no gamma" else mdp.gamma
+
+
+def _variants(mdp: MDP, policy: np.ndarray, mistake: str) -> list[tuple]:
+    """The systems of a usual ``mistake``: a transposed P_pi, before or after its terminal
+    rows are zeroed, is one mistake made in two ways."""
+    systems = [_policy_system(mdp, policy, mistake)]
+    if mistake == "transposed":
+        P, r, gamma = _policy_system(mdp, policy)
+        systems.append((P.T, r, gamma))
+    return systems
+
+
+def _solve(P: np.ndarray, r: np.ndarray, gamma: float) -> np.ndarray | None:
+    """The solution of ``V = r + gamma P V`` (None if the system is singular)."""
     try:
-        return np.linalg.solve(np.eye(mdp.n_states) - gamma * P, r)
+        return np.linalg.solve(np.eye(len(r)) - gamma * P, r)
     except np.linalg.LinAlgError:
         return None
+
+
+def _solve_variant(mdp: MDP, policy: np.ndarray, mistake: str) -> AnyOf:
+    """V of ``policy`` computed with a usual ``mistake``, in each way it is made."""
+    return AnyOf(v for v in (_solve(*system) for system in _variants(mdp, policy, mistake))
+                 if v is not None)
 
 
 _POLICY_HINTS = {
@@ -187,13 +256,13 @@ _POLICY_HINTS = {
 
 
 def _vector(out: object, case: Case) -> np.ndarray:
+    n = case.args[0].n_states
     try:
         v = np.asarray(out, dtype=float)
     except (TypeError, ValueError):
         raise ValueError(f"expected one number per state, got {type(out).__name__}") from None
-    if v.shape != case.expected.shape:
-        raise ValueError(f"expected {case.expected.size} values (one per state), got shape "
-                         f"{v.shape}")
+    if v.shape != (n,):
+        raise ValueError(f"expected {n} values (one per state), got shape {v.shape}")
     return v
 
 
@@ -243,6 +312,111 @@ def check_policy_value_fn(evaluate: Callable[[MDP, np.ndarray], object], n_cases
                                        "(V = r_pi + gamma P_pi V)?"})
 
 
+def _sweeps(P: np.ndarray, r: np.ndarray, gamma: float, theta: float, inplace: bool,
+            extra: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Sweeps of ``V <- r + gamma P V`` from zeros, synchronous or in place in state order,
+    until the first sweep whose largest change is below ``theta`` (then ``extra`` more):
+    ``(its values, the values before it)``."""
+    V = np.zeros(len(r))
+    while True:
+        before = V.copy()
+        if inplace:
+            for s in range(len(r)):
+                V[s] = r[s] + gamma * (P[s] @ V)
+        else:
+            V = r + gamma * (P @ V)
+        if np.max(np.abs(V - before), initial=0.0) < theta:
+            if extra == 0:
+                return V, before
+            extra -= 1
+
+
+def _iterates(systems: list[tuple], theta: float, *, prev: bool = False,
+              extra: int = 0) -> AnyOf:
+    """Both sweep styles' answers on each system: the last values, or (``prev``) those
+    before the last sweep."""
+    return AnyOf(_sweeps(P, r, gamma, theta, inplace, extra)[1 if prev else 0]
+                 for P, r, gamma in systems for inplace in (False, True))
+
+
+def check_iterative_evaluation_fn(evaluate: Callable[[MDP, np.ndarray, float], object],
+                                  n_cases: int = 20, seed: int = 0) -> Verdict:
+    """Exercise: write ``evaluate(mdp, policy, theta)``, the policy evaluation of Alg. 1
+    (lines 6-14) by iteration.
+
+    Start from ``V = 0``, sweep ``V(s) <- r_pi(s) + gamma sum_s' P_pi(s, s') V(s')`` over the
+    states (terminal states stay 0), and return the values of the first sweep whose largest
+    change is below ``theta``. Synchronous sweeps (every state from the previous sweep's
+    values) and in-place sweeps in state order (as the listing) are both right. The
+    reference is the in-place evaluation of :func:`fest.models.dp.policy_iteration` and its
+    synchronous form, on ``n_cases`` seeded random MDPs and policies with loose thresholds
+    (where the iterate is not ``V^pi`` yet: a linear solve does not pass), plus an MDP that
+    one sweep settles.
+
+    Raises
+    ------
+    InvalidSettingsError
+        If ``n_cases`` is not an integer >= 1.
+
+    Examples
+    --------
+    >>> def evaluate(mdp, policy, theta):
+    ...     states = np.arange(mdp.n_states)
+    ...     P, r = mdp.P[policy, states], mdp.r[policy, states]
+    ...     V = np.zeros(mdp.n_states)
+    ...     while True:
+    ...         new = np.where(mdp.terminal, 0.0, r + mdp.gamma * P @ V)
+    ...         if np.abs(new - V).max() < theta:
+    ...             return new
+    ...         V = new
+    >>> check_iterative_evaluation_fn(evaluate)
+    [correct] iterative policy evaluation: the values of Alg. 1's sweeps on 21 MDPs
+    >>> from fest.models.dp import policy_evaluation
+    >>> check_iterative_evaluation_fn(lambda mdp, policy, theta:
+    ...     policy_evaluation(mdp, policy)).hint[:24]
+    'that is V^pi itself (a l'
+    """
+    n = check_int("n_cases", n_cases, minimum=1)
+    rng = np.random.default_rng(seed + 4)
+    mdps = [*_random_mdps(n, seed + 5),
+            MDP(P=[[[0.0, 1.0], [0.0, 1.0]]], R=[[1.0, 0.0]], gamma=0.9, terminal=[1])]
+    cases = []
+    for i, mdp in enumerate(mdps):
+        policy = rng.integers(mdp.n_actions, size=mdp.n_states)
+        theta = float(rng.choice([1e-1, 1e-2, 1e-3, 1e-6])) if i < n else 1e-3
+        right = [_policy_system(mdp, policy)]
+        V, _ = iterative_policy_evaluation(mdp, policy, theta, max_sweeps=1_000_000)
+        label = f"random MDP {i + 1}" if i < n else "an MDP that one sweep settles"
+        cases.append(Case(f"{label} (theta {theta:g})", (mdp, policy.copy(), theta),
+                          AnyOf([V, *_iterates(right, theta)]), {
+            **{hint: _iterates(_variants(mdp, policy, key), theta)
+               for key, hint in _ITERATION_HINTS.items()},
+            "that is V^pi itself (a linear solve, or sweeps until nothing changes): stop at "
+            "the first sweep whose largest change is below theta":
+                policy_evaluation(mdp, policy),
+            "one sweep short: return the values of the sweep whose largest change fell "
+            "below theta, not those before it": _iterates(right, theta, prev=True),
+            "one sweep too many: stop at the first sweep whose largest change is below "
+            "theta": _iterates(right, theta, extra=1),
+        }))
+    return check_function(
+        "iterative policy evaluation", evaluate, cases,
+        usage="call it as evaluate(mdp, policy, theta) and return one value per state",
+        read=_vector, same=lambda got, want: np.allclose(got, want, rtol=0.0, atol=1e-8),
+        what="the values of the sweeps",
+        otherwise="none of the usual slips explains it: run your sweeps by hand on a small "
+                  "MDP and compare one sweep at a time",
+        passed=f"the values of Alg. 1's sweeps on {n + 1} MDPs")
+
+
+_ITERATION_HINTS = {
+    "terminal": "terminal states have value 0: they are never backed up",
+    "no gamma": "gamma is missing: V <- r_pi + gamma P_pi V",
+    "transposed": _POLICY_HINTS["transposed"],
+    "unweighted": _POLICY_HINTS["unweighted"],
+}
+
+
 def check_taxi_valid_fn(is_valid: Callable[[tuple, str], object]) -> Verdict:
     """Exercise: write ``is_valid(state, destination)``: can the taxi state happen?
 
@@ -283,13 +457,15 @@ def check_taxi_valid_fn(is_valid: Callable[[tuple, str], object]) -> Verdict:
             "is the destination": [s in valid or s[1] == T for s in combos],
             "a passenger waiting at the destination is delivered already: only the taxi "
             "at it is valid": [s in valid or (s[0] == s[1] == dest) for s in combos],
+            "your function accepts no combination: every taxi instance has valid states, "
+            "its start state at least": [False] * len(combos),
         }))
     return check_function(
         "taxi valid states", lambda d, combos: [bool(is_valid(s, d)) for s in combos], cases,
         usage="call it as is_valid(state, destination) with state = (Dest, Pass, x, y) "
               "indices; return True or False",
-        read=lambda out, case: out,         what="the set of valid states",
-        otherwise="waiting: Pass = Dest = a landmark other than the destination; riding: Pass "
-                  "= T and Dest = the destination; delivered: Pass = Dest = the destination "
-                  "with the taxi at it",
+        read=lambda out, case: out, what="the set of valid states",
+        otherwise="some combinations are judged wrongly, and none of the usual slips "
+                  "explains it: check each kind of state of the docstring (waiting, riding, "
+                  "delivered) on its own",
         passed="the right 500 combinations for each of 4 destinations")

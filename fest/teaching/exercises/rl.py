@@ -233,8 +233,8 @@ def check_q_learning_loop(q_learning_loop: Callable[..., object], n_cases: int =
         usage="call it as q_learning_loop(Q, transitions, alpha, gamma) and return the table",
         read=_q_table, same=lambda got, want: np.allclose(got, want, rtol=1e-9, atol=1e-9),
         what="the table after the updates",
-        otherwise="for each (s, a, r, s_next, terminated) in order: target = r if terminated "
-                  "else r + gamma * max(Q[s_next]); Q[s, a] += alpha * (target - Q[s, a])",
+        otherwise="none of the usual slips explains it: run your loop on a single "
+                  "transition and compare with Exercise 1 (Exercise 2 for a terminal one)",
         passed=f"the table after every update matches Alg. 3 on {n + 3} cases",
         errors={IndexError: "an index is out of range: Q[s] is the row of state s (shape "
                             "(n_states, n_actions)); is a max taken over the wrong axis?"})

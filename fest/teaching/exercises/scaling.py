@@ -1,27 +1,31 @@
 """Exercise checks of the scaling and build-your-own-domain notebooks (10 and 11).
 
-Power laws on log-log axes and the size of a flat EST's tuples (10); the optimal value of a
+Power laws on log-log axes and the size of a flat EST (10); the optimal value of a
 new domain and the parents in its DBNs (11).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
 from fest.checks import is_real
 from fest.domains import make
 from fest.models.dp import value_iteration
+from fest.settings import Settings
+from fest.structures.est import ExtendedSequenceTree
+from fest.structures.history import History, probable_histories
 from fest.teaching.exercises.base import (
     Case,
     Verdict,
     as_float,
     check_function,
+    random_episode,
     read_whole,
 )
 
-__all__ = ["check_continuation_units_fn", "check_loglog_slope", "check_optimal_start_value",
+__all__ = ["check_est_units_fn", "check_loglog_slope", "check_optimal_start_value",
            "check_parents_fn"]
 
 
@@ -98,37 +102,69 @@ def check_optimal_start_value(env, answer: object) -> Verdict:
                    "state (weight by env.initial_distribution() if the start is random)")
 
 
-def check_continuation_units_fn(units: Callable[[object], object]) -> Verdict:
-    """Exercise: write ``units(env)``, the units of one continuation tuple ``<s, xi, R>`` of
-    the flat EST in a distractors domain ``env`` (docs/internals.md#size-units).
+def _est_parts(histories: Sequence[History]) -> dict[str, int]:
+    """What an EST holding ``histories`` consists of: distinct action prefixes (its
+    edges), distinct (prefix, state) pairs (its tuples), and all steps."""
+    prefixes = {tuple(h.actions[:i + 1]) for h in histories for i in range(len(h))}
+    tuples = {(tuple(h.actions[:i + 1]), h.states[i]) for h in histories for i in range(len(h))}
+    return {"edges": len(prefixes), "tuples": len(tuples),
+            "steps": sum(len(h) for h in histories)}
 
-    The check runs it on distractor domains the notebook does not build: bases taxi,
-    room and coffee with k = 0, 1, 5, 17 and 64.
+
+def check_est_units_fn(units: Callable[[list], object]) -> Verdict:
+    """Exercise: write ``units(histories)``, the size in units of a flat EST after
+    ``histories`` are added to it (ADD-HISTORY, no decay; docs/internals.md#size-units).
+
+    The histories are the probable histories (Alg. 11) of random-action episodes of
+    distractor domains the notebook does not build: bases taxi, room and coffee with k = 0,
+    1, 3 and 7 distractors that flip with probability 0.2, plus no history and one history
+    of one step. The reference adds them to an
+    :class:`~fest.structures.est.ExtendedSequenceTree` and reads its size.
 
     Examples
     --------
-    >>> check_continuation_units_fn(lambda env: len(env.variables) + 2)
-    [correct] continuation units: k + 2 units per tuple on 15 domains
-    >>> check_continuation_units_fn(lambda env: len(env.variables)).hint
-    'a tuple also stores its eligibility xi and its return R'
+    >>> def units(histories):
+    ...     edges = {tuple(h.actions[:i + 1]) for h in histories for i in range(len(h))}
+    ...     tuples = {(tuple(h.actions[:i + 1]), h.states[i])
+    ...               for h in histories for i in range(len(h))}
+    ...     return 3 * len(edges) + sum(len(s) + 2 for _, s in tuples)
+    >>> check_est_units_fn(units)
+    [correct] EST units: an edge 3 per action prefix, a tuple per state there on 14 cases
     """
     cases = []
-    for base in ("taxi", "room", "coffee"):
-        for k in (0, 1, 5, 17, 64):
-            env = make("distractors", base=base, k=k)
-            n, n_base = len(env.variables), len(env.base_env.variables)
-            cases.append(Case(f"{base} with k = {k}", (env,), n + 2, {
-                "a tuple also stores its eligibility xi and its return R": n,
-                "the distractors are part of the state: the flat EST stores every one of "
-                "them": n_base + 2 if k else None,
-                "the base variables are stored too": n - n_base + 2,
-            }))
+    domains = [(base, k) for base in ("taxi", "room", "coffee") for k in (0, 1, 3, 7)]
+    for i, (base, k) in enumerate(domains):
+        env = make("distractors", base=base, k=k, flip=0.2)
+        cases.append((f"{base} with k = {k}",
+                      probable_histories(random_episode(env, 10 + i, 30), 0.9)))
+    cases += [("no history", []),
+              ("one history of one step", [History([(0, 1), (1, 1)], [2], [1.0])])]
+    out = []
+    for label, histories in cases:
+        est = ExtendedSequenceTree(Settings())
+        for h in histories:
+            est.add_history(h)
+        n = len(histories[0].states[0]) if histories else 0
+        p = _est_parts(histories)
+        out.append(Case(f"{label} ({len(histories)} histories)", (list(histories),),
+                        est.size(), {
+            "a tuple also stores its eligibility xi and its return R":
+                3 * p["edges"] + n * p["tuples"],
+            "a state that reaches the same node again is the same tuple: its xi and R are "
+            "updated, no tuple is added": 3 * p["edges"] + (n + 2) * p["steps"],
+            "histories that begin with the same actions share those edges":
+                3 * p["steps"] + (n + 2) * p["tuples"],
+            "a node holds one tuple per distinct state that reaches it, not one in all":
+                (5 + n) * p["edges"],
+            "an edge is 3 units (action, psi, child link)": p["edges"] + (n + 2) * p["tuples"],
+        }))
     return check_function(
-        "continuation units", units, cases,
-        usage="call it as units(env) and return a whole number", read=read_whole,
-        what="the units of one tuple",
-        otherwise="a tuple stores the whole state, one unit per variable, then xi and R",
-        passed=f"k + 2 units per tuple on {len(cases)} domains")
+        "EST units", units, out,
+        usage="call it as units(histories) and return a whole number", read=read_whole,
+        what="the size of the EST",
+        otherwise="none of the usual slips explains it: draw the EST of two short histories "
+                  "by hand and count",
+        passed=f"an edge 3 per action prefix, a tuple per state there on {len(out)} cases")
 
 
 def _cpt_root(fmdp, action: str, variable: str) -> set[str]:
