@@ -42,7 +42,7 @@ lint: $(DEV_STAMP)
 	timeout 120 $(PY) -m ruff check .
 
 pytest: $(DEV_STAMP)
-	timeout 600 $(PY) -m pytest
+	timeout 900 $(PY) -m pytest
 
 # pytest exits 5 when it collects nothing: that must fail too, and say why.
 nbval: $(DEV_STAMP)

@@ -290,6 +290,26 @@ def test_the_claims_picture_is_a_legible_grid_of_verdicts() -> None:
     hexq = working.loc["hexq-better-than-q", "measured"].removeprefix("taxi-loc: ")
     assert hexq.replace("Q-learning", "Q") in texts  # taxi-loc's, from its figure 4.21
     fills = {matplotlib.colors.to_hex(p.get_facecolor()) for p in ax.patches}
-    assert {VERDICT_COLOURS[v] for v in set(working["verdict"])} <= fills
+    per_domain = {part.split(": ", 1)[1] for text in working["domain_verdicts"]
+                  for part in text.split("; ")}
+    assert fills == {VERDICT_COLOURS[v] for v in per_domain} | {"#f7f7f7"}  # + empty cells
+    # a cell has its domain's verdict: one "partly" claim, whole in taxi, not in room
+    row = working.loc[["steps-taxi-room"]].reset_index().assign(
+        verdict="partly", domain_verdicts="taxi: holds; room: does not hold")
+    cells = draw_claims(row.assign(reading="working"), "working").axes[0].patches
+    colours = [matplotlib.colors.to_hex(p.get_facecolor()) for p in cells]
+    assert colours[1:3] == [VERDICT_COLOURS["holds"], VERDICT_COLOURS["does not hold"]]
     with pytest.raises(InvalidSettingsError, match="no claims under reading 'nosuch'"):
         draw_claims(claims, "nosuch")
+
+
+def test_every_method_has_a_style_of_its_own() -> None:
+    """Colour, line style and marker per method of fest: no two methods share a colour or a
+    marker, so curves that coincide stay apart."""
+    from fest.learning.agents import METHODS
+    from fest.teaching.figures import STYLES, method_style
+    assert set(METHODS) <= set(STYLES)
+    colours = [method_style(m)[0] for m in METHODS]
+    markers = [method_style(m)[2] for m in METHODS]
+    assert len(set(colours)) == len(colours) and len(set(markers)) == len(markers)
+    assert method_style("nosuch") == ("0.3", "-", "x")

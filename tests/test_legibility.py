@@ -86,3 +86,39 @@ def test_a_hidden_axis_has_no_tick_labels_to_check() -> None:
 
 def test_the_threshold_is_nine_pixels() -> None:
     assert MIN_TEXT_PX == 9.0
+
+
+def test_legend_text_is_measured_and_must_fit() -> None:
+    fig = Figure(figsize=(5, 4))
+    ax = fig.subplots()
+    ax.plot([0, 1], [0, 1], label="diagonal")
+    ax.tick_params(labelsize=10)
+    ax.legend(loc="upper left", fontsize=5, title="key", title_fontsize=10)
+    assert check_legibility(fig, dpi=100).problems == (
+        "legend text 'diagonal' is 6.9 px high (< 9 px)",)
+    ax.legend(loc="upper left", bbox_to_anchor=(0.9, 1.0), fontsize=10)  # off the right edge
+    problems = check_legibility(fig, dpi=100).problems
+    assert "legend text 'diagonal' runs outside the figure" in problems
+
+
+@pytest.mark.parametrize("data", ["bar", "image", "band", "one point"])
+def test_a_legend_over_bars_images_bands_or_one_point_fails(data: str) -> None:
+    """Data is not only lines: the legend must also keep clear of the other kinds."""
+    fig = Figure(figsize=(5, 4))
+    ax = fig.subplots()
+    ax.tick_params(labelsize=10)
+    ax.set_xlim(0, 10)
+    ax.set_ylim(0, 10)
+    if data == "bar":
+        ax.bar([5], [10], width=1.0, label="a bar")
+    elif data == "image":
+        ax.imshow([[0, 1], [1, 0]], extent=(4, 6, 4, 6), label="an image")
+    elif data == "band":
+        ax.axvspan(4.5, 5.5, color="0.8", label="a band")
+    else:
+        ax.scatter([5], [5], label="one point")
+    ax.plot([], [], label="key entry")  # the legend has an entry even for the image
+    ax.legend(loc="center", fontsize=10)
+    assert any(p.startswith("legend covers data") for p in check_legibility(fig, dpi=100).problems)
+    ax.legend(loc="upper left", fontsize=10)
+    assert check_legibility(fig, dpi=100).ok, check_legibility(fig, dpi=100)

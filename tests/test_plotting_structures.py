@@ -126,3 +126,31 @@ def test_factored_est_graph_lists_links_and_clips_long_contents():
     assert "Dest:G → Pass:T\nPass:T (node1) R=0 ξ=1" in texts
     assert sorted(t for t in texts if "ψ" in t) == ["a0 ψ=1", "a0 ψ=1", "a4 ψ=1",
                                                     "a4 ψ=5"]
+
+
+_DRAW_TEXTS = """
+import matplotlib; matplotlib.use("Agg")
+from fest.teaching import plotting
+from fest.teaching.drawings import learned_structure
+structure, path = learned_structure("taxi", "fest", episodes=10, seed=0)
+nodes = plotting.path_nodes(structure.to_networkx(), "root", path)
+graph = plotting.draw_fest_node(structure, nodes[2])
+est = plotting.draw_est(structure, path=path)
+print([(t.get_text(), round(t.get_position()[1], 3)) for ax in (graph, est) for t in ax.texts])
+"""
+
+
+def test_drawings_do_not_depend_on_the_hash_seed() -> None:
+    """The same structure is laid out the same in any process (a networkx subgraph view
+    iterates a set, whose order follows the hash seed)."""
+    import os
+    import subprocess
+    import sys
+
+    def texts(hash_seed: str) -> str:
+        env = {**os.environ, "PYTHONHASHSEED": hash_seed}
+        return subprocess.run([sys.executable, "-c", _DRAW_TEXTS], env=env, check=True,
+                              capture_output=True, text=True).stdout
+
+    first = texts("1")
+    assert "y:" in first and first == texts("2") == texts("3")

@@ -106,6 +106,29 @@ def test_steps_claim_holds_partly_and_not() -> None:
         == "not measured"
 
 
+def domain_verdicts(claim_id: str, results: pd.DataFrame) -> str:
+    claims = C.evaluate_claims(results, [c for c in C.CLAIMS if c.id == claim_id])
+    return claims.iloc[0]["domain_verdicts"]
+
+
+def test_each_domain_has_its_own_verdict() -> None:
+    """Per domain by the same tally as overall: a partly claim is whole in one domain only."""
+    both = pd.concat([_steps_table(100, 20, 22, domains=("taxi",)),
+                      _steps_table(20, 20, 20, domains=("room",))])
+    assert verdict("steps-taxi-room", both) == "partly"
+    assert domain_verdicts("steps-taxi-room", both) == "taxi: holds; room: does not hold"
+    # within room, one of its two cases holds: partly there
+    mixed = pd.concat([_steps_table(100, 20, 22, domains=("taxi",)),
+                       _steps_table(100, 20, 150, domains=("room",))])
+    assert domain_verdicts("steps-taxi-room", mixed) == "taxi: holds; room: partly"
+    assert domain_verdicts("steps-taxi-room", _steps_table(100, 20, 22, domains=("taxi",))) \
+        == "taxi: holds; room: not measured"
+    # a rule about one domain gives that domain its verdict
+    sizes = table({("coffee", "est"): {"tree_size": 200.0},
+                   ("coffee", "fest"): {"tree_size": 100.0}})
+    assert domain_verdicts("coffee-fest-smaller", sizes) == "coffee: holds"
+
+
 def test_steps_claim_is_not_measured_when_every_episode_is_truncated() -> None:
     results = _steps_table(300, 300, 300).assign(truncated=True)
     claims = C.evaluate_claims(results, [c for c in C.CLAIMS if c.id == "steps-taxi-room"])

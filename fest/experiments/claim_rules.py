@@ -137,10 +137,22 @@ def shortest_steps(domain: str) -> float:
 
 @dataclass(frozen=True)
 class Finding:
-    """A claim's verdict (one of :data:`VERDICTS`) and what was measured."""
+    """A claim's verdict (one of :data:`VERDICTS`), what was measured, and the verdict of
+    each domain the rule measured, in the rule's order (empty: not given per domain)."""
 
     verdict: str
     measured: str
+    domains: tuple[tuple[str, str], ...] = ()
+
+    def with_verdict(self, verdict: str) -> Finding:
+        """The same finding with ``verdict`` overall and in every domain that had the old one."""
+        return Finding(verdict, self.measured,
+                       tuple((d, verdict if v == self.verdict else v) for d, v in self.domains))
+
+
+def _single(domain: str, verdict: str, measured: str) -> Finding:
+    """The finding of a rule about one domain."""
+    return Finding(verdict, measured, ((domain, verdict),))
 
 
 Evaluate = Callable[[pd.DataFrame, str, np.random.Generator], Finding]
@@ -162,12 +174,19 @@ def _verdict(parts: Sequence[bool]) -> str:
     return "holds" if all(parts) else "partly" if any(parts) else "does not hold"
 
 
-def _finding(parts: Sequence[bool], texts: Sequence[str], cases: int) -> Finding:
+def _tally(parts: Sequence[bool], cases: int) -> str:
     """The verdict of the measured ``parts`` of ``cases``: "holds" needs every case measured."""
     verdict = _verdict(parts)
-    if verdict == "holds" and len(parts) < cases:
-        verdict = "partly"
-    return Finding(verdict, "; ".join(texts))
+    return "partly" if verdict == "holds" and len(parts) < cases else verdict
+
+
+def _finding(parts: Sequence[tuple[str, bool]], texts: Sequence[str],
+             cases: Sequence[str]) -> Finding:
+    """The finding of the measured ``parts`` ((domain, ok) per measured case) of ``cases``
+    (the domain of every case): overall, and per domain by the same tally."""
+    by_domain = tuple((d, _tally([ok for e, ok in parts if e == d], list(cases).count(d)))
+                      for d in dict.fromkeys(cases))
+    return Finding(_tally([ok for _, ok in parts], len(cases)), "; ".join(texts), by_domain)
 
 
 Case = tuple[str, str, str]  # (domain, method a, method b)
@@ -255,9 +274,9 @@ def _pairwise(metric: str, cases: Sequence[Case], first: int, last: int | None,
             else:
                 paired = len(x) == len(y) and _paired(results, reading, domain, a, b)
                 ok, text = decide(domain, a, b, x, y, rng if paired else None, rng)
-                parts.append(ok)
+                parts.append((domain, ok))
                 texts.append(f"{domain}: {text}")
-        return _finding(parts, texts, len(cases))
+        return _finding(parts, texts, [d for d, _, _ in cases])
 
     return evaluate
 
@@ -380,13 +399,13 @@ def mean_curve_near_optimal(domain: str, methods: Sequence[str], low: int,
             mean = values.mean(axis=0)
             near = [e + 1 for e in range(1, len(mean)) if mean[e] <= NEAR_OPTIMAL * best]
             first = near[0] if near else None
-            parts.append(first is not None and low <= first <= high)
+            parts.append((domain, first is not None and low <= first <= high))
             reached.append(first is not None)
             texts.append(f"{method_label(method)}: first near-optimal episode {first or 'never'} "
                          f"(shortest path {best:g})")
-        found = _finding(parts, texts, len(methods))
+        found = _finding(parts, texts, [domain] * len(methods))
         if found.verdict == "does not hold" and any(reached):
-            return Finding("partly", found.measured)
+            return found.with_verdict("partly")
         return found
 
     return rule, evaluate
@@ -414,7 +433,7 @@ def approaches_optimal(domain: str, methods: Sequence[str], low: int,
                 continue
             first = first_near_optimal(values, best)
             median = approach_episode(first)
-            parts.append(bool(low <= median <= high))
+            parts.append((domain, bool(low <= median <= high)))
             reached.append(bool(np.isfinite(median)))
             empty = never_finished(results, reading, domain, method)
             stuck = locked_in(values, best) & ~empty
@@ -424,9 +443,9 @@ def approaches_optimal(domain: str, methods: Sequence[str], low: int,
                          + (f" ({int(empty.sum())} never finish an episode)" if empty.any()
                             else "")
                          + f", locked in {int(stuck.sum())}")
-        found = _finding(parts, [*texts, f"shortest path {best:g}"], len(methods))
+        found = _finding(parts, [*texts, f"shortest path {best:g}"], [domain] * len(methods))
         if found.verdict == "does not hold" and any(reached):
-            return Finding("partly", found.measured)
+            return found.with_verdict("partly")
         return found
 
     return rule, evaluate
@@ -444,9 +463,9 @@ def q_not_optimal(domain: str) -> tuple[str, Evaluate]:
     def evaluate(results: pd.DataFrame, reading: str, rng: np.random.Generator) -> Finding:
         x = per_run_mean(results, reading, domain, "q", "steps", -5)
         if x is None:
-            return Finding("not measured", f"{domain}: not run")
+            return _single(domain, "not measured", f"{domain}: not run")
         ci, best = mean_ci(x, rng), shortest_steps(domain)
-        return Finding(_verdict([ci.low > NEAR_OPTIMAL * best]),
+        return _single(domain, _verdict([ci.low > NEAR_OPTIMAL * best]),
                        f"Q-learning, last 5 episodes: {ci} steps; shortest path {best:g}")
 
     return rule, evaluate
@@ -469,10 +488,10 @@ def first_tree_episode_optimal(domain: str, methods: Sequence[str]) -> tuple[str
                 texts.append(f"{method_label(method)}: not run")
                 continue
             ci = mean_ci(second, rng)
-            parts.append(ci.high <= NEAR_OPTIMAL * best)
+            parts.append((domain, ci.high <= NEAR_OPTIMAL * best))
             texts.append(f"{method_label(method)}: episode 1 {np.mean(first):.3g}, episode 2 {ci} "
                          f"steps")
-        return _finding(parts, [*texts, f"shortest path {best:g}"], len(methods))
+        return _finding(parts, [*texts, f"shortest path {best:g}"], [domain] * len(methods))
 
     return rule, evaluate
 
@@ -487,13 +506,13 @@ def smaller_every_episode(domain: str, metric: str = "tree_size", first: int = 2
 
     def evaluate(results: pd.DataFrame, reading: str, rng: np.random.Generator) -> Finding:
         if not _recorded(results, reading, domain, ("est", "fest"), metric):
-            return Finding("not measured", f"{domain}: {NO_BYTES}")
+            return _single(domain, "not measured", f"{domain}: {NO_BYTES}")
         est = episode_matrix(results, reading, domain, "est", metric)
         fest = episode_matrix(results, reading, domain, "fest", metric)
         if est is None or fest is None:
-            return Finding("not measured", f"{domain}: not run")
+            return _single(domain, "not measured", f"{domain}: not run")
         if all_truncated(results, reading, domain, ("est", "fest")):
-            return Finding("not measured", f"{domain}: {TRUNCATED}")
+            return _single(domain, "not measured", f"{domain}: {TRUNCATED}")
         est, fest = est[:, first - 1:], fest[:, first - 1:]
         if paired and est.shape == fest.shape and _paired(results, reading, domain, "est",
                                                           "fest"):
@@ -503,7 +522,7 @@ def smaller_every_episode(domain: str, metric: str = "tree_size", first: int = 2
         below = np.percentile(diff, 2.5, axis=0) > 0
         share = float(below.mean())
         verdict = "holds" if below.all() else "partly" if share >= 0.5 else "does not hold"
-        return Finding(verdict, f"factored-EST smaller in {below.sum()} of {below.size} "
+        return _single(domain, verdict, f"factored-EST smaller in {below.sum()} of {below.size} "
                                 f"episodes; last episode EST {est[:, -1].mean():.4g}, "
                                 f"factored-EST {fest[:, -1].mean():.4g} {unit}")
 
@@ -536,11 +555,11 @@ def pruning_drop(cases: Sequence[tuple[str, str]], latest_peak: int) -> tuple[st
         for domain, method, values in _size_curves(results, reading, cases, texts):
             peak = int(np.argmax(values.mean(axis=0)))
             ci = mean_ci(values[:, peak] - values[:, -1], rng)
-            parts.append(peak + 1 <= latest_peak and ci.low > 0)
+            parts.append((domain, peak + 1 <= latest_peak and ci.low > 0))
             texts.append(f"{domain} {method_label(method)}: peak at episode {peak + 1}, "
                          "drop to the "
                          f"end {ci}")
-        return _finding(parts, texts, len(cases))
+        return _finding(parts, texts, [d for d, _ in cases])
 
     return rule, evaluate
 
@@ -588,11 +607,11 @@ def pruning_first_peak(cases: Sequence[tuple[str, str]],
         for domain, method, values in _size_curves(results, reading, cases, texts):
             drops = first_drop(values)
             median = approach_episode(drops)
-            parts.append(bool(median <= latest_drop))
+            parts.append((domain, bool(median <= latest_drop)))
             texts.append(f"{domain} {method_label(method)}: median first significant drop at "
                          f"episode {_episode_text(median)}, never in "
                          f"{int(np.isnan(drops).sum())} of {len(drops)} runs")
-        return _finding(parts, texts, len(cases))
+        return _finding(parts, texts, [d for d, _ in cases])
 
     return rule, evaluate
 
@@ -609,18 +628,18 @@ def prunes_later(domain: str) -> tuple[str, Evaluate]:
         est = episode_matrix(results, reading, domain, "est", "tree_size")
         fest = episode_matrix(results, reading, domain, "fest", "tree_size")
         if est is None or fest is None:
-            return Finding("not measured", f"{domain}: not run")
+            return _single(domain, "not measured", f"{domain}: not run")
         if all_truncated(results, reading, domain, ("est", "fest")):
-            return Finding("not measured", f"{domain}: {TRUNCATED}")
+            return _single(domain, "not measured", f"{domain}: {TRUNCATED}")
         late = est.shape[1] + 1.0
         drops_a, drops_b = first_drop(est), first_drop(fest)
         if np.isnan(drops_a).all() and np.isnan(drops_b).all():
-            return Finding("not measured", f"{domain}: no run of either structure drops "
+            return _single(domain, "not measured", f"{domain}: no run of either structure drops "
                                            f"{SIGNIFICANT_DROP:.0%} below its peak")
         a, b = np.nan_to_num(drops_a, nan=late), np.nan_to_num(drops_b, nan=late)
         paired = len(a) == len(b) and _paired(results, reading, domain, "est", "fest")
         ci = paired_diff_ci(a, b, rng) if paired else diff_ci(a, b, rng)
-        return Finding(_verdict([ci.low > 0]),
+        return _single(domain, _verdict([ci.low > 0]),
                        f"{domain}: first significant drop, EST {np.median(a):g} vs "
                        f"factored-EST "
                        f"{np.median(b):g} (medians); EST - factored-EST = {ci} episodes")
@@ -634,9 +653,9 @@ def _size_curve(results: pd.DataFrame, reading: str, domain: str, method: str,
     finding that says why not."""
     values = episode_matrix(results, reading, domain, method, "tree_size")
     if values is None or values.shape[1] < episodes:
-        return None, Finding("not measured", f"{domain}: not run")
+        return None, _single(domain, "not measured", f"{domain}: not run")
     if all_truncated(results, reading, domain, (method,)):
-        return None, Finding("not measured", f"{domain}: {TRUNCATED}")
+        return None, _single(domain, "not measured", f"{domain}: {TRUNCATED}")
     return values, None
 
 
@@ -661,7 +680,7 @@ def stable_max(domain: str, method: str, start: int, tolerance: float) -> tuple[
         ci = percentile_interval(float(curve.max()),
                                  changes(resample_means(values, rng)).max(axis=1))
         where = int(np.argmax(curve)) + start + 1
-        return Finding(_verdict([ci.high <= tolerance]),
+        return _single(domain, _verdict([ci.high <= tolerance]),
                        f"largest relative change of the mean size from episode {start}: {ci} "
                        f"(at episode {where})")
 
@@ -681,7 +700,7 @@ def stable(domain: str, method: str, start: int, tolerance: float) -> tuple[str,
         before, after = values[:, start - 2:-1], values[:, start - 1:]
         change = (np.abs(after - before) / np.maximum(before, 1)).mean(axis=1)
         ci = mean_ci(change, rng)
-        return Finding(_verdict([ci.high <= tolerance]),
+        return _single(domain, _verdict([ci.high <= tolerance]),
                        f"mean relative change per episode from episode {start}: {ci}")
 
     return rule, evaluate
@@ -720,9 +739,9 @@ def follows_size(cases: Sequence[tuple[str, str]], threshold: float, first: int 
             r = _pearson(means[:, :episodes], means[:, episodes:])
             point = _pearson(curve[None], seconds.mean(axis=0)[None])[0]
             ci = percentile_interval(point, r)
-            parts.append(ci.low > threshold)
+            parts.append((domain, ci.low > threshold))
             texts.append(f"{domain} {method_label(method)}: r = {ci}")
-        return _finding(parts, texts, len(cases))
+        return _finding(parts, texts, [d for d, _ in cases])
 
     return rule, evaluate
 
@@ -798,11 +817,11 @@ def pruning_follows_thresholds(cases: Sequence[tuple[str, str]]) -> tuple[str, E
                 ci = paired_diff_ci(means[low], means[high], rng)
                 ok = ok and ci.low > 0
                 steps.append(f"x{low:g} - x{high:g} = {ci}")
-            parts.append(ok)
+            parts.append((domain, ok))
             last = "/".join(f"{curves[f][:, -1].mean():.0f}" for f in THRESHOLD_FACTORS)
             texts.append(f"{domain} {method_label(method)}: " + ", ".join(steps)
                          + f" (last episode {last} units)")
-        return _finding(parts, texts, len(cases))
+        return _finding(parts, texts, [d for d, _ in cases])
 
     return rule, evaluate
 
@@ -836,12 +855,12 @@ def threshold_shape(cases: Sequence[tuple[str, str]]) -> tuple[str, Evaluate]:
             share_high, sharp_high = drop_profile(curves[_HIGH][:, 1:])
             share = paired_diff_ci(share_high, share_low, rng)
             sharp = paired_diff_ci(sharp_low, sharp_high, rng)
-            parts.append(share.low > 0 and sharp.low > 0)
+            parts.append((domain, share.low > 0 and sharp.low > 0))
             texts.append(f"{domain} {method_label(method)}: dropping episodes x{_HIGH:g} "
                          f"{share_high.mean():.0%} vs x{_LOW:g} {share_low.mean():.0%} "
                          f"(difference {share}); largest drop x{_LOW:g} {sharp_low.mean():.0%} "
                          f"vs x{_HIGH:g} {sharp_high.mean():.0%} (difference {sharp})")
-        return _finding(parts, texts, len(cases))
+        return _finding(parts, texts, [d for d, _ in cases])
 
     return rule, evaluate
 

@@ -359,8 +359,10 @@ def evaluate_claims(results: pd.DataFrame, claims: Sequence[Claim] = CLAIMS,
     -------
     pandas.DataFrame
         One row per (claim, reading): ``claim, figures, thesis, rule, reading, measured,
-        verdict, previous_rule, previous_measured, previous_verdict, why, figure``
-        (``previous_*`` empty for an unchanged rule, ``why`` empty when the claim holds).
+        verdict, domain_verdicts, previous_rule, previous_measured, previous_verdict, why,
+        figure`` (``domain_verdicts``: the verdict of each domain the rule measured, as
+        "taxi: holds; room: partly", by the rule's own tally; ``previous_*`` empty for an
+        unchanged rule, ``why`` empty when the claim holds).
     """
     names = _main_readings(results) if readings is None else list(readings)
     rows = []
@@ -371,7 +373,9 @@ def evaluate_claims(results: pd.DataFrame, claims: Sequence[Claim] = CLAIMS,
             found = claim.evaluate(results, reading, rng)
             row = {"claim": claim.id, "figures": claim.figures, "thesis": claim.thesis,
                    "rule": claim.rule, "reading": reading, "measured": found.measured,
-                   "verdict": found.verdict, "previous_rule": "", "previous_measured": "",
+                   "verdict": found.verdict,
+                   "domain_verdicts": "; ".join(f"{d}: {v}" for d, v in found.domains),
+                   "previous_rule": "", "previous_measured": "",
                    "previous_verdict": "", "why": "", "figure": claim.figure}
             if claim.previous is not None:
                 old_rng = np.random.default_rng([CLAIM_SEED, zlib.crc32(claim.id.encode()),
@@ -385,9 +389,9 @@ def evaluate_claims(results: pd.DataFrame, claims: Sequence[Claim] = CLAIMS,
                 row["why"] = " ".join(r.strip() for r in reasons if r.strip())
             rows.append(row)
     return pd.DataFrame(rows, columns=["claim", "figures", "thesis", "rule", "reading",
-                                       "measured", "verdict", "previous_rule",
-                                       "previous_measured", "previous_verdict", "why",
-                                       "figure"])
+                                       "measured", "verdict", "domain_verdicts",
+                                       "previous_rule", "previous_measured",
+                                       "previous_verdict", "why", "figure"])
 
 
 def _cell(text: str) -> str:

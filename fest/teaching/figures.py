@@ -38,6 +38,7 @@ from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullFormat
 from fest.errors import InvalidSettingsError, UnknownNameError
 from fest.experiments.stats import bootstrap_band, episode_matrix, moving_average
 from fest.learning.agents import METHOD_LABELS
+from fest.settings import READINGS
 
 __all__ = [
     "BAND_LABEL",
@@ -49,6 +50,8 @@ __all__ = [
     "draw_claims",
     "draw_figure",
     "figures_with_results",
+    "method_style",
+    "plain_log_ticks",
     "write_claims_picture",
     "write_figures",
 ]
@@ -59,7 +62,16 @@ BAND_LABEL = "95% percentile bootstrap CI of the mean"
 #: a style and marker of its own, so EST and factored-EST stay apart where they overlap.
 STYLES = {"q": ("#0072B2", "-", "o"), "est": ("#E69F00", "-", "s"),
           "fest": ("#009E73", "--", "^"), "fest-exact": ("#CC79A7", ":", "v"),
-          "hexq": ("#D55E00", "-.", "D")}
+          "fest-delta": ("#56B4E9", (0, (6, 2, 1, 2)), "P"), "hexq": ("#D55E00", "-.", "D"),
+          "spiti": ("#000000", "-", "X"), "texdyna": ("#999999", "--", "*")}
+
+
+def method_style(method: str) -> tuple[str, str | tuple, str]:
+    """(colour, line style, marker) of ``method`` (:data:`STYLES`; grey crosses for one that
+    is not a method of fest)."""
+    return STYLES.get(method, ("0.3", "-", "x"))
+
+
 #: Resolution of the PNG files :func:`write_figures` writes.
 FIGURE_DPI = 110
 #: Columns that identify one curve of the results table.
@@ -164,7 +176,9 @@ def draw_figure(results: pd.DataFrame, number: str, *, readings: Sequence[str] |
     number : str
         A key of :data:`FIGURES`.
     readings : sequence of str, optional
-        Panels, left to right (default: the readings in ``results``, sorted).
+        Panels, left to right (default: the readings of Table 4.1,
+        :data:`fest.settings.READINGS`, that are in ``results``, sorted; other readings, such
+        as the pruning-threshold sweep's, have a figure of their own).
     smooth : int, optional
         Trailing moving-average window over episodes (None or 1: no smoothing).
     omit_first : bool
@@ -190,7 +204,9 @@ def draw_figure(results: pd.DataFrame, number: str, *, readings: Sequence[str] |
     if number not in FIGURES:
         raise UnknownNameError(f"unknown figure {number!r}; expected one of {list(FIGURES)}")
     spec = FIGURES[number]
-    names = sorted(results["reading"].unique()) if readings is None else list(readings)
+    present = sorted(results["reading"].unique())
+    names = ([r for r in present if r in READINGS] or present) if readings is None \
+        else list(readings)
     mine = results["reading"].isin(names) & (results["domain"] == spec.domain) \
         & results["method"].isin(spec.methods)
     if not mine.any():
@@ -222,7 +238,7 @@ def draw_figure(results: pd.DataFrame, number: str, *, readings: Sequence[str] |
                 values = moving_average(values, smooth)
             rng = np.random.default_rng([seed, int(spec.number.replace(".", "")), k])
             mean, low, high = bootstrap_band(values * spec.scale, rng, n_boot=n_boot)
-            colour, style, marker = STYLES.get(method, ("0.3", "-", "x"))
+            colour, style, marker = method_style(method)
             every = max(1, len(episodes) // 10)  # markers of the methods at different episodes
             ax.plot(episodes, mean, color=colour, ls=style, marker=marker, ms=5, lw=1.6,
                     markevery=(k * every // len(spec.methods), every),
@@ -237,14 +253,7 @@ def draw_figure(results: pd.DataFrame, number: str, *, readings: Sequence[str] |
             ax.axvspan(0.5, 1.5, color="0.88", zorder=0,
                        label="episode 1: run with an empty tree (omitted in the thesis)")
         if spec.log:
-            ax.set_yscale("log")
-            # 1-2-5 ticks, and every integer multiple inside a range narrower than a decade:
-            # a curve spanning little of the axis still gets several labels
-            low, high = ax.get_ylim()
-            subs = (1.0, 2.0, 5.0) if high >= 10 * low else tuple(range(1, 10))
-            ax.yaxis.set_major_locator(LogLocator(base=10, subs=subs))
-            ax.yaxis.set_major_formatter(_PLAIN)
-            ax.yaxis.set_minor_formatter(NullFormatter())
+            plain_log_ticks(ax)
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_xlabel("episode")
         ax.set_ylabel(spec.ylabel)
@@ -264,6 +273,21 @@ def draw_figure(results: pd.DataFrame, number: str, *, readings: Sequence[str] |
 
 #: Log-axis ticks as plain numbers (10, 100, 1000 rather than powers of ten).
 _PLAIN = FuncFormatter(lambda value, _: f"{value:g}")
+
+
+def plain_log_ticks(ax: Axes) -> None:
+    """Put ``ax``'s y axis on a log scale with ticks labelled as plain numbers.
+
+    1-2-5 ticks (10, 20, 50, 100, ...), and every integer multiple (20, 30, ..., 90) when the
+    axis spans less than a decade, so that a curve covering little of it still gets several
+    labels. Call it after the curves are drawn (the ticks follow the axis limits).
+    """
+    ax.set_yscale("log")
+    low, high = ax.get_ylim()
+    subs = (1.0, 2.0, 5.0) if high >= 10 * low else tuple(range(1, 10))
+    ax.yaxis.set_major_locator(LogLocator(base=10, subs=subs))
+    ax.yaxis.set_major_formatter(_PLAIN)
+    ax.yaxis.set_minor_formatter(NullFormatter())
 
 
 def _empty(ax: Axes, why: str) -> None:
@@ -347,18 +371,27 @@ def _claim_cells(row: pd.Series, domains: Sequence[str]) -> dict[str, list[str]]
     return cells
 
 
+def _domain_verdicts(row: pd.Series) -> dict[str, str]:
+    """{domain: verdict} of one claims row ("taxi: holds; room: partly"), {} without it."""
+    text = str(row.get("domain_verdicts", "") or "")
+    return dict(part.split(": ", 1) for part in text.split("; ") if ": " in part)
+
+
 def draw_claims(claims: pd.DataFrame, reading: str) -> Figure:
     """The claims of Chapter 4 as a coloured grid: one row per claim, one column per domain.
 
-    A cell is coloured by the claim's verdict under ``reading`` and holds what was measured
-    for that domain (the ``measured`` column of :func:`fest.experiments.claims.evaluate_claims`,
-    split by the domain each part names, else by the domains of the claim's figures); an
-    empty cell is a domain the claim does not speak of.
+    A cell is coloured by the claim's verdict in that domain under ``reading`` (the
+    ``domain_verdicts`` column of :func:`fest.experiments.claims.evaluate_claims`; the claim's
+    overall verdict for a table without it) and holds what was measured for that domain (the
+    ``measured`` column, split by the domain each part names, else by the domains of the
+    claim's figures); an empty cell is a domain the claim does not speak of. The row label
+    gives the overall verdict.
 
     Parameters
     ----------
     claims : pandas.DataFrame
-        The claims table (``claim``, ``figures``, ``reading``, ``measured``, ``verdict``).
+        The claims table (``claim``, ``figures``, ``reading``, ``measured``, ``verdict``,
+        optionally ``domain_verdicts``).
     reading : str
 
     Returns
@@ -392,11 +425,13 @@ def draw_claims(claims: pd.DataFrame, reading: str) -> Figure:
     for (_, row), text, height in zip(rows.iterrows(), texts, heights, strict=True):
         ax.text(0.05, top + height / 2, f"{row['claim']}\n{row['verdict']}", va="center",
                 fontsize=8)
+        verdicts = _domain_verdicts(row)
         for k, domain in enumerate(domains):
             x = name_w + k * cell_w
             filled = domain in text
+            verdict = verdicts.get(domain, row["verdict"])
             ax.add_patch(Rectangle((x, top), cell_w, height, lw=0.6, ec="white",
-                                   fc=VERDICT_COLOURS.get(row["verdict"], "white")
+                                   fc=VERDICT_COLOURS.get(verdict, "white")
                                    if filled else "#f7f7f7"))
             if filled:
                 ax.text(x + 0.06, top + height / 2, text[domain], va="center", fontsize=8)

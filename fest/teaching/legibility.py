@@ -4,11 +4,13 @@ A figure is legible (:func:`check_legibility`) when, displayed at its natural si
 down to fit a notebook cell (:data:`CELL_WIDTH_PX` pixels wide),
 
 1. every text is at least :data:`MIN_TEXT_PX` pixels high (its font size, the em height,
-   in displayed pixels);
+   in displayed pixels), a legend's title and entries included;
 2. no two texts overlap (node labels, edge labels, titles, tick labels; a legend's own
    entries are laid out by matplotlib and count as one block);
-3. no text runs outside the figure or is cut by the axes that clips it;
-4. no legend covers data: its box meets no line, marker, band or arrow of any axes.
+3. no text runs outside the figure or is cut by the axes that clips it, a legend's text
+   included;
+4. no legend covers data: its box meets no line, marker, band, bar, image or arrow of any
+   axes.
 
 Every test of a drawing of :mod:`fest.teaching.plotting`, :mod:`fest.teaching.drawings` and
 :mod:`fest.teaching.figures` goes through :func:`check_legibility`; a user can call it on a
@@ -22,11 +24,12 @@ from dataclasses import dataclass
 
 import numpy as np
 from matplotlib.artist import Artist
-from matplotlib.collections import Collection
+from matplotlib.collections import Collection, PathCollection
 from matplotlib.figure import Figure
+from matplotlib.image import AxesImage
 from matplotlib.legend import Legend
 from matplotlib.lines import Line2D
-from matplotlib.patches import FancyArrowPatch
+from matplotlib.patches import FancyArrowPatch, Patch
 from matplotlib.path import Path
 from matplotlib.text import Text
 from matplotlib.transforms import Bbox
@@ -73,8 +76,9 @@ class Legibility:
         return "\n".join([head, *self.problems]) if self.problems else head + ": legible"
 
 
-def _drawn_texts(fig: Figure) -> list[Text]:
-    """Render ``fig`` and return the non-empty texts actually drawn, outside legends.
+def _drawn_texts(fig: Figure) -> tuple[list[Text], list[Text]]:
+    """Render ``fig`` and return the non-empty texts actually drawn: those outside legends,
+    and those of legends (titles and entries).
 
     Recorded while drawing, so hidden tick labels (an axis turned off, a tick outside the
     view) and texts of invisible axes are left out exactly as matplotlib leaves them out.
@@ -93,8 +97,9 @@ def _drawn_texts(fig: Figure) -> list[Text]:
     finally:
         Text.draw = original  # type: ignore[method-assign]
     inside = {id(t) for lg in fig.findobj(Legend) for t in lg.findobj(Text)}
-    unique = {id(t): t for t in drawn if id(t) not in inside}
-    return list(unique.values())
+    unique = {id(t): t for t in drawn}
+    return ([t for k, t in unique.items() if k not in inside],
+            [t for k, t in unique.items() if k in inside])
 
 
 def _shown(artist: Artist) -> bool:
@@ -108,12 +113,13 @@ def _name(t: Text) -> str:
 
 
 def _data_paths(fig: Figure, renderer) -> Iterator[tuple[Artist, object]]:
-    """(artist, path in display pixels) of every drawn line, collection and arrow."""
+    """(artist, path in display pixels) of every drawn line, collection, patch (bars, bands),
+    image and arrow of the axes (not the axes' own background)."""
     for ax in fig.axes:
         if not ax.get_visible():
             continue
         for artist in ax.get_children():
-            if not artist.get_visible() or isinstance(artist, Legend):
+            if not artist.get_visible() or isinstance(artist, Legend) or artist is ax.patch:
                 continue
             if isinstance(artist, Line2D):
                 xy = artist.get_transform().transform(artist.get_xydata())
@@ -121,6 +127,10 @@ def _data_paths(fig: Figure, renderer) -> Iterator[tuple[Artist, object]]:
                     yield artist, ("points", xy)
                 else:
                     yield artist, ("line", xy)
+            elif isinstance(artist, PathCollection):  # scatter markers, one point or many
+                offsets = artist.get_offsets()
+                if len(artist.get_paths()) and len(offsets):
+                    yield artist, ("points", artist.get_offset_transform().transform(offsets))
             elif isinstance(artist, Collection):
                 offsets = artist.get_offsets()
                 if len(artist.get_paths()) and len(offsets) > 1:
@@ -129,8 +139,10 @@ def _data_paths(fig: Figure, renderer) -> Iterator[tuple[Artist, object]]:
                     transform = artist.get_transform()
                     for path in artist.get_paths():
                         yield artist, ("path", path.transformed(transform))
-            elif isinstance(artist, FancyArrowPatch):
+            elif isinstance(artist, (FancyArrowPatch, AxesImage)):
                 yield artist, ("bbox", artist.get_window_extent(renderer))
+            elif isinstance(artist, Patch):  # bars, axvspan bands, shapes
+                yield artist, ("path", artist.get_path().transformed(artist.get_transform()))
 
 
 def _covers(box: Bbox, data: tuple[str, object]) -> bool:
@@ -188,7 +200,7 @@ def check_legibility(fig: Figure, *, dpi: float | None = None,
     if fig.canvas is None or not hasattr(fig.canvas, "get_renderer"):
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         FigureCanvasAgg(fig)
-    texts = _drawn_texts(fig)
+    texts, legend_texts = _drawn_texts(fig)
     renderer = fig.canvas.get_renderer()
     width, height = fig.bbox.width, fig.bbox.height
     scale = min(1.0, cell_width_px / width)
@@ -196,22 +208,26 @@ def check_legibility(fig: Figure, *, dpi: float | None = None,
     problems: list[str] = []
     smallest = np.inf
     names, boxes = [], []
-    for t in texts:
+    in_legends = {id(t) for t in legend_texts}
+    for t in [*texts, *legend_texts]:
+        in_legend = id(t) in in_legends
+        name = ("legend " if in_legend else "") + _name(t)
         px = t.get_fontsize() * fig.dpi / 72 * scale
         smallest = min(smallest, px)
         if px < min_text_px - 1e-9:
-            problems.append(f"{_name(t)} is {px:.1f} px high (< {min_text_px:g} px)")
+            problems.append(f"{name} is {px:.1f} px high (< {min_text_px:g} px)")
         box = t.get_window_extent(renderer)
-        names.append(_name(t))
-        boxes.append(box)
+        if not in_legend:  # a legend's entries are one block, laid out by matplotlib
+            names.append(name)
+            boxes.append(box)
         if not frame.containsx(box.x0) or not frame.containsx(box.x1) \
                 or not frame.containsy(box.y0) or not frame.containsy(box.y1):
-            problems.append(f"{_name(t)} runs outside the figure")
-        elif t.get_clip_on() and t.get_clip_box() is not None:
+            problems.append(f"{name} runs outside the figure")
+        elif not in_legend and t.get_clip_on() and t.get_clip_box() is not None:
             clip = t.get_clip_box().padded(_TOLERANCE_PX)
             if not (clip.x0 <= box.x0 and box.x1 <= clip.x1
                     and clip.y0 <= box.y0 and box.y1 <= clip.y1):
-                problems.append(f"{_name(t)} is cut by its axes")
+                problems.append(f"{name} is cut by its axes")
     legends = [lg for lg in fig.findobj(Legend) if _shown(lg)]
     for lg in legends:
         names.append("legend")

@@ -47,8 +47,8 @@ __all__ = [
 
 
 def _axes(ax: plt.Axes | None, figsize: tuple[float, float] = (6, 4)) -> plt.Axes:
-    if ax is None:
-        _, ax = plt.subplots(figsize=figsize)
+    if ax is None:  # constrained: the figure makes room for a key beside or below the axes
+        _, ax = plt.subplots(figsize=figsize, layout="constrained")
     return ax
 
 
@@ -152,7 +152,11 @@ def draw_mdp(mdp: MDP, ax: plt.Axes | None = None, pos: dict | None = None,
 
 def plot_convergence(deltas: Sequence[float] | dict[str, Sequence[float]],
                      ax: plt.Axes | None = None, theta: float | None = None) -> plt.Axes:
-    """Largest value change per sweep on a log scale (one curve per named run)."""
+    """Largest value change per sweep on a log scale (one curve per named run).
+
+    The key is placed below the axes: give the figure room for it (``layout="constrained"``
+    or ``tight_layout``).
+    """
     ax = _axes(ax)
     runs = deltas if isinstance(deltas, dict) else {"": deltas}
     for name, d in runs.items():
@@ -162,8 +166,9 @@ def plot_convergence(deltas: Sequence[float] | dict[str, Sequence[float]],
         ax.axhline(theta, color="grey", ls="--", lw=1, label=f"theta = {theta:g}")
     ax.set_xlabel("sweep")
     ax.set_ylabel("max |V_new - V_old|")
-    if any(runs) or theta is not None:
-        ax.legend()
+    if any(runs) or theta is not None:  # below the axes: the curves and theta fill the panel
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncols=2, fontsize=9,
+                  frameon=False)
     return ax
 
 
@@ -439,8 +444,10 @@ def _clip(lines: list[str], max_lines: int) -> list[str]:
 
 _TREE_KEY = (("edge", "variable tested (blue) -> its value -> next test"),
              ("", "leaf: R return, ξ weight"))
-_GRAPH_KEY = (("edge", "var:value changed -> the next change of the same set"),
-              ("", "(link: leaf of the initial state, R return, ξ weight)"))
+_ENTRY_KEY = ("", "(link: leaf of the initial state, R return, ξ weight)")
+_GRAPH_KEY = (("edge", "var:value changed -> the next change of the same set"), _ENTRY_KEY)
+#: The key of a graph without links: every stored difference set changes one variable.
+_UNLINKED_GRAPH_KEY = (("", "box: var:value, a difference set of one change"), _ENTRY_KEY)
 #: Colour of the path a cursor follows (Okabe-Ito vermillion: colour-blind safe).
 PATH_COLOUR = "#d55e00"
 #: Widest structure drawing, in inches: at 9 pt text that is still 9 px high when a
@@ -781,6 +788,14 @@ def draw_difference_graph(graph: DifferenceGraph, variables: Sequence | None = N
     >>> print(*(x.get_text() for x in draw_difference_graph(g).get_legend().texts), sep="\n")
     var:value changed -> the next change of the same set
     (link: leaf of the initial state, R return, ξ weight)
+
+    Without links (every set changes one variable) the key shows no line:
+
+    >>> one = DifferenceGraph()
+    >>> _ = one.add(((1, 4),), link="node1", R=3.0)
+    >>> print(*(x.get_text() for x in draw_difference_graph(one).get_legend().texts), sep="\n")
+    box: var:value, a difference set of one change
+    (link: leaf of the initial state, R return, ξ weight)
     >>> plt.close("all")
     """
     return _draw_graph(graph.to_networkx(variables, names), ax, title)
@@ -792,11 +807,11 @@ def _draw_graph(G: nx.DiGraph, ax: plt.Axes | None, title: str | None) -> plt.Ax
                             *(f"({e['link']}, {_values_text(e['R'], e['xi'])})"
                               for e in d["entries"])])
               for n, d in G.nodes(data=True)}
+    key = _GRAPH_KEY if G.number_of_edges() else _UNLINKED_GRAPH_KEY
     if not len(G):
-        G, labels = nx.DiGraph(), {"empty": "empty graph"}
+        G, labels, key = nx.DiGraph(), {"empty": "empty graph"}, ()
         G.add_node("empty")
-    return draw_layered(G, labels, ax, title=title, key=_GRAPH_KEY if "empty" not in G else (),
-                        max_children=6, max_rows=40)
+    return draw_layered(G, labels, ax, title=title, key=key, max_children=6, max_rows=40)
 
 
 def path_nodes(G: nx.DiGraph, root: Hashable, actions: Sequence[int]) -> list[Hashable]:
@@ -844,9 +859,26 @@ def draw_fest_node(structure: FactoredEST, node: str, ax: plt.Axes | None = None
     kind = G.nodes[node]["kind"] if node in G else None
     if kind not in ("tree", "graph"):
         raise InvalidStateError(f"node {node!r} of the Factored-EST holds no tree or graph")
-    part = G.subgraph(n for n in G if isinstance(n, tuple) and n[0] == node)
-    part = nx.relabel_nodes(nx.DiGraph(part), lambda n: n[1])
+    part = _ordered_subgraph(G, [n for n in G if isinstance(n, tuple) and n[0] == node],
+                             lambda n: n[1])
     return (_draw_initial_tree if kind == "tree" else _draw_graph)(part, ax, title)
+
+
+def _ordered_subgraph(G: nx.DiGraph, nodes: Sequence[Hashable],
+                      rename: Callable[[Hashable], Hashable] = lambda n: n,
+                      edges: Sequence[tuple[Hashable, Hashable]] | None = None) -> nx.DiGraph:
+    """A copy of ``G`` on ``nodes``, in their order, and on ``edges`` (default: every edge
+    between them), each node renamed by ``rename``.
+
+    Not ``G.subgraph``: a view on a small node set iterates that set, whose order depends on
+    the hash seed, and the layout follows node order.
+    """
+    keep = set(nodes)
+    edges = [(u, v) for u, v in G.edges(nodes) if v in keep] if edges is None else edges
+    part = nx.DiGraph()
+    part.add_nodes_from((rename(n), G.nodes[n]) for n in nodes if n in G)
+    part.add_edges_from((rename(u), rename(v), G.edges[u, v]) for u, v in edges)
+    return part
 
 
 def _est_labels(structure, variables: Sequence | None, max_lines: int,
@@ -863,8 +895,9 @@ def _est_labels(structure, variables: Sequence | None, max_lines: int,
     # the leaf names asked for, by initial state; entries link to leaves by these names
     rename = {d["name"]: names[tuple(d["state"])] for _, d in G.nodes(data=True)
               if d["kind"] == "leaf" and names and tuple(d["state"]) in names}
-    skeleton = G.edge_subgraph((u, v) for u, v, k in G.edges(data="kind") if k == "action")
-    skeleton = nx.DiGraph(skeleton)
+    actions = [(u, v) for u, v, k in G.edges(data="kind") if k == "action"]
+    skeleton = _ordered_subgraph(G, ["root", *dict.fromkeys(n for e in actions for n in e)],
+                                 edges=actions)
     skeleton.add_node("root")
     labels = {"root": "root"}
     for n in skeleton:

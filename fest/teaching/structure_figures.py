@@ -19,13 +19,12 @@ from fest.errors import InvalidSettingsError
 from fest.experiments.reproduction import STRUCTURE_DOMAINS, STRUCTURE_METHODS
 from fest.experiments.stats import bootstrap_band, episode_matrix, moving_average
 from fest.learning.agents import METHOD_LABELS
+from fest.teaching.figures import method_style
 
 __all__ = ["COMPARISON_METHODS", "draw_structure_comparison", "write_structure_figures"]
 
 #: The methods of the comparison, in legend order.
 COMPARISON_METHODS = ("q", "est", "fest", "hexq", *STRUCTURE_METHODS)
-_COLOURS = dict(zip(COMPARISON_METHODS, ("tab:blue", "tab:orange", "tab:green", "tab:purple",
-                                         "tab:red", "tab:brown"), strict=True))
 
 
 def draw_structure_comparison(results: pd.DataFrame, reading: str = "working",
@@ -57,7 +56,8 @@ def draw_structure_comparison(results: pd.DataFrame, reading: str = "working",
     InvalidSettingsError
         If no curve is in ``results``.
     """
-    fig = Figure(figsize=(5.0 * max(len(domains), 1), 4.4), layout="constrained")
+    # one panel: wide enough for the caption
+    fig = Figure(figsize=(max(5.0 * len(domains), 7.5), 4.4), layout="constrained")
     axes = fig.subplots(1, max(len(domains), 1), squeeze=False)[0]
     drawn = 0
     for d, (ax, domain) in enumerate(zip(axes, domains, strict=False)):
@@ -70,8 +70,9 @@ def draw_structure_comparison(results: pd.DataFrame, reading: str = "working",
             episodes = np.arange(1, values.shape[1] + 1)
             mean, low, high = bootstrap_band(values, np.random.default_rng([seed, d, k]),
                                              n_boot=n_boot)
-            colour = _COLOURS.get(method)
-            ax.plot(episodes, mean, color=colour,
+            colour, style, marker = method_style(method)
+            ax.plot(episodes, mean, color=colour, ls=style, marker=marker,
+                    markevery=max(len(episodes) // 10, 1), ms=5,
                     label=f"{METHOD_LABELS.get(method, method)} (n = {values.shape[0]})")
             ax.fill_between(episodes, low, high, color=colour, alpha=0.2, linewidth=0)
             drawn += 1
