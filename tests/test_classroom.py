@@ -81,7 +81,8 @@ def _without_magics(source: str) -> str:
 def test_student_copy_replaces_each_solution_by_a_stub(path: Path, student_dir: Path) -> None:
     teacher = nbformat.read(path, as_version=4)
     student = nbformat.read(student_dir / path.name, as_version=4)
-    assert len(student.cells) == len(teacher.cells)
+    shown = _library_source_cells(teacher)
+    assert len(student.cells) == len(teacher.cells) - len(shown)  # cells after the exercises
     with_solution = [i for i, c in enumerate(teacher.cells) if BEGIN in c.source]
     assert with_solution
     checks = set(classroom.exercise_cells(teacher))
@@ -92,6 +93,32 @@ def test_student_copy_replaces_each_solution_by_a_stub(path: Path, student_dir: 
         for line in _solution_lines(teacher.cells[i].source):
             assert line not in source, (path.name, i, line)
         compile(_without_magics(source), f"{path.name}, cell {i}", "exec")  # valid Python
+
+
+def _library_source_cells(nb: nbformat.NotebookNode) -> list[int]:
+    return [i for i, c in enumerate(nb.cells)
+            if classroom.LIBRARY_SOURCE_TAG in c.metadata.get("tags", [])]
+
+
+@pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.name)
+def test_library_code_of_an_exercise_comes_after_the_exercises(path: Path,
+                                                               student_dir: Path) -> None:
+    """A cell that prints the library's version of what an exercise asks for is tagged and
+    after the last exercise, and the student copy has none of them; no other cell prints
+    the source of a function that an implement-it exercise's check is compared with."""
+    teacher = nbformat.read(path, as_version=4)
+    shown = _library_source_cells(teacher)
+    assert all(i > max(classroom.exercise_cells(teacher)) for i in shown), shown
+    student = nbformat.read(student_dir / path.name, as_version=4)
+    assert not _library_source_cells(student)
+    printed = [i for i, c in enumerate(teacher.cells)
+               if c.cell_type == "code" and "print(source(" in c.source]
+    answers = {"_inplace_sweep", "probable_histories", "history_diff", "apply_diff",
+               "variable_order", "choose", "boltzmann_probabilities", "Forest.regress",
+               "QLearning.update"}
+    early = [i for i in printed if i not in shown
+             and any(f"{name})" in teacher.cells[i].source for name in answers)]
+    assert not early, (path.name, early)
 
 
 # Running a student copy costs as much as running the notebook up to its last exercise (tens

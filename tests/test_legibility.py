@@ -122,3 +122,43 @@ def test_a_legend_over_bars_images_bands_or_one_point_fails(data: str) -> None:
     assert any(p.startswith("legend covers data") for p in check_legibility(fig, dpi=100).problems)
     ax.legend(loc="upper left", fontsize=10)
     assert check_legibility(fig, dpi=100).ok, check_legibility(fig, dpi=100)
+
+
+def test_data_clipped_out_of_view_is_not_covered() -> None:
+    """A line running past a zoomed x range is not drawn beside the axes: a legend placed
+    there covers nothing."""
+    fig = Figure(figsize=(6, 4), layout="constrained")
+    ax = fig.subplots()
+    ax.tick_params(labelsize=10)
+    ax.plot(range(20), [0.5] * 20, label="line")
+    ax.set_xlim(0, 5)
+    ax.legend(loc="center left", bbox_to_anchor=(1.02, 0.5), fontsize=10)
+    assert check_legibility(fig, dpi=100).ok, check_legibility(fig, dpi=100)
+
+
+def test_a_big_marker_and_an_annotation_arrow_are_data() -> None:
+    for draw in ("marker", "arrow"):
+        fig = Figure(figsize=(5, 4))
+        ax = fig.subplots()
+        ax.tick_params(labelsize=10)
+        ax.set_xlim(0, 1)
+        ax.set_ylim(0, 1)
+        if draw == "marker":  # its centre is beside the legend, its edge under it
+            ax.scatter([0.97], [0.8], s=3000, label="big")
+        else:
+            ax.annotate("", xy=(0.9, 0.96), xytext=(0.3, 0.2),
+                        arrowprops={"arrowstyle": "->"})
+        ax.plot([], [], label="key entry")
+        ax.legend(loc="upper right", fontsize=10)
+        problems = check_legibility(fig, dpi=100).problems
+        assert any(p.startswith("legend covers data") for p in problems), (draw, problems)
+
+
+def test_a_neighbouring_panels_frame_is_not_data() -> None:
+    fig = Figure(figsize=(8, 3))
+    left, right = fig.subplots(1, 2)
+    for ax in (left, right):
+        ax.tick_params(labelsize=10)
+    left.plot([0, 1], [0, 1], label="diagonal")
+    left.legend(loc="upper left", bbox_to_anchor=(0.9, 1.0), fontsize=10)  # over the gap
+    assert not any("Spine" in p for p in check_legibility(fig, dpi=100).problems)

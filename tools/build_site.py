@@ -12,6 +12,10 @@ is executed), staged into one folder because mkdocs wants a single ``docs_dir``:
 
 The build is strict: a link to a page or anchor that does not exist fails it.
 
+Formulas (``$...$``, ``$$...$$``, ``\\(...\\)``, ``\\[...\\]`` in the pages' text, not in code)
+are turned into MathML at build time (latex2mathml), which browsers draw without MathJax or a
+network; a formula latex2mathml cannot read stays TeX source and is listed when the build ends.
+
 Usage: ``python tools/build_site.py [--out FOLDER]`` (default ``site/``, which git ignores);
 ``make site`` runs it. Open ``FOLDER/index.html`` in a browser: the pages use relative links
 (``use_directory_urls: false``), so they work from the file system without a server.
@@ -20,6 +24,7 @@ Usage: ``python tools/build_site.py [--out FOLDER]`` (default ``site/``, which g
 from __future__ import annotations
 
 import argparse
+import html
 import json
 import os
 import re
@@ -39,6 +44,45 @@ DOCS = [("Teaching guide", "docs/teaching.md"), ("Thesis map", "docs/thesis_map.
 _README_LINK = re.compile(r"\((\.\./)?README\.md(#[^)]*)?\)")
 # a relative link to a page (not a URL): (path.md#anchor) or (path.ipynb)
 _PAGE_LINK = re.compile(r"\]\((?![a-z]+:)([^)\s#]+)\.(md|ipynb)(#[^)\s]*)?\)")
+
+
+# parts of a page whose text is not prose: no formula is looked for inside them
+_PROTECTED = re.compile(r"<(script|style|pre|code|textarea|math)\b.*?</\1\s*>",
+                        re.DOTALL | re.IGNORECASE)
+# display math first; inline $...$ does not start or end with a space and is not followed by
+# a digit ("costs $5 or $6" is not math; "$n$th" is)
+_FORMULA = re.compile(r"\$\$(?P<d1>.+?)\$\$|\\\[(?P<d2>.+?)\\\]|\\\((?P<i1>.+?)\\\)"
+                      r"|(?<![\\$\w])\$(?P<i2>[^\s$](?:[^$]*?[^\s$\\])?)\$(?!\d)", re.DOTALL)
+
+
+def render_math(page: str) -> tuple[str, list[str]]:
+    """``page`` (HTML) with its formulas as MathML, and the formulas left as TeX source.
+
+    Examples
+    --------
+    >>> out, left = render_math("<p>with $\\gamma$ and <code>$x$</code>, not $5 or $6</p>")
+    >>> out.count("<math"), "<code>$x$</code>" in out, "$5 or $6" in out, left
+    (1, True, True, [])
+    """
+    from latex2mathml.converter import convert
+
+    left: list[str] = []
+
+    def formula(match: re.Match) -> str:
+        block = match["d1"] is not None or match["d2"] is not None
+        tex = html.unescape(next(g for g in match.groups() if g is not None))
+        try:
+            return convert(tex, display="block" if block else "inline")
+        except Exception:  # latex2mathml raises many kinds; the formula then stays TeX
+            left.append(tex)
+            return match[0]
+
+    parts, last = [], 0
+    for protected in _PROTECTED.finditer(page):
+        parts += [_FORMULA.sub(formula, page[last:protected.start()]), protected[0]]
+        last = protected.end()
+    parts.append(_FORMULA.sub(formula, page[last:]))
+    return "".join(parts), left
 
 
 def _to_index(text: str) -> str:
@@ -110,6 +154,14 @@ def build(out: Path) -> Path:
                               check=False)
         if done.returncode != 0:
             raise SystemExit(f"mkdocs build failed:\n{done.stdout}{done.stderr}")
+    left = []
+    for page in out.rglob("*.html"):
+        text, failed = render_math(page.read_text(encoding="utf-8"))
+        page.write_text(text, encoding="utf-8")
+        left += [f"{page.relative_to(out)}: {tex}" for tex in failed]
+    if left:
+        print(f"{len(left)} formulas left as TeX source (latex2mathml cannot read them):",
+              *left, sep="\n  ")
     return out / "index.html"
 
 

@@ -550,7 +550,7 @@ def pruning_drop(cases: Sequence[tuple[str, str]], latest_peak: int) -> tuple[st
               "is above 0. All: holds; some: partly; none: does not hold")
 
     def evaluate(results: pd.DataFrame, reading: str, rng: np.random.Generator) -> Finding:
-        parts: list[bool] = []
+        parts: list[tuple[str, bool]] = []
         texts: list[str] = []
         for domain, method, values in _size_curves(results, reading, cases, texts):
             peak = int(np.argmax(values.mean(axis=0)))
@@ -602,7 +602,7 @@ def pruning_first_peak(cases: Sequence[tuple[str, str]],
               "holds; some: partly; none: does not hold")
 
     def evaluate(results: pd.DataFrame, reading: str, rng: np.random.Generator) -> Finding:
-        parts: list[bool] = []
+        parts: list[tuple[str, bool]] = []
         texts: list[str] = []
         for domain, method, values in _size_curves(results, reading, cases, texts):
             drops = first_drop(values)

@@ -36,6 +36,7 @@ from fest.errors import InvalidNotebookError, UsageError
 
 __all__ = [
     "KERNELSPEC",
+    "LIBRARY_SOURCE_TAG",
     "SKIP_TAG",
     "STUB",
     "InvalidNotebookError",
@@ -150,12 +151,19 @@ def clean_metadata(nb: nbformat.NotebookNode) -> None:
         cell.metadata.pop("execution", None)
 
 
+#: The tag of the cells that show the library's own code of what the exercises ask the
+#: student to write; :func:`student_notebook` leaves them out.
+LIBRARY_SOURCE_TAG = "library-source"
+
+
 def student_notebook(nb: nbformat.NotebookNode, name: str = "notebook"
                      ) -> nbformat.NotebookNode:
     """The student copy of notebook ``nb`` (a new object; ``nb`` is not changed).
 
     Code cells get :func:`student_source`, no outputs and no execution count; markdown and
-    raw cells are kept as they are, and must not contain marker lines.
+    raw cells are kept as they are, and must not contain marker lines. Cells tagged
+    :data:`LIBRARY_SOURCE_TAG` (the library's code of what the exercises ask for, printed
+    after them in the teacher's copy) are left out.
 
     Raises
     ------
@@ -172,6 +180,8 @@ def student_notebook(nb: nbformat.NotebookNode, name: str = "notebook"
     ('raise NotImplementedError("exercise: replace this line with your answer")', [], None)
     """
     student = nbformat.from_dict(nb)
+    student.cells = [c for c in student.cells
+                     if LIBRARY_SOURCE_TAG not in c.get("metadata", {}).get("tags", [])]
     for index, cell in enumerate(student.cells):
         where = f"{name}, cell {index + 1}"
         if cell.cell_type == "code":

@@ -9,8 +9,8 @@ down to fit a notebook cell (:data:`CELL_WIDTH_PX` pixels wide),
    entries are laid out by matplotlib and count as one block);
 3. no text runs outside the figure or is cut by the axes that clips it, a legend's text
    included;
-4. no legend covers data: its box meets no line, marker, band, bar, image or arrow of any
-   axes.
+4. no legend covers data: its box meets no line, marker (to its edge), band, bar, image or
+   arrow (annotation arrows too) of any axes, where that data is drawn (clipped by its axes).
 
 Every test of a drawing of :mod:`fest.teaching.plotting`, :mod:`fest.teaching.drawings` and
 :mod:`fest.teaching.figures` goes through :func:`check_legibility`; a user can call it on a
@@ -31,7 +31,7 @@ from matplotlib.legend import Legend
 from matplotlib.lines import Line2D
 from matplotlib.patches import FancyArrowPatch, Patch
 from matplotlib.path import Path
-from matplotlib.text import Text
+from matplotlib.text import Annotation, Text
 from matplotlib.transforms import Bbox
 
 __all__ = ["CELL_WIDTH_PX", "MIN_TEXT_PX", "Legibility", "check_legibility"]
@@ -112,42 +112,76 @@ def _name(t: Text) -> str:
     return "text " + repr(t.get_text().replace("\n", " / ")[:40])
 
 
-def _data_paths(fig: Figure, renderer) -> Iterator[tuple[Artist, object]]:
-    """(artist, path in display pixels) of every drawn line, collection, patch (bars, bands),
-    image and arrow of the axes (not the axes' own background)."""
+def _marker_radius(artist: Artist, dpi: float) -> float:
+    """Half the size of ``artist``'s markers in display pixels (0 without markers)."""
+    if isinstance(artist, Line2D):
+        if artist.get_marker() in (None, "None", "none", "", " "):
+            return 0.0
+        return artist.get_markersize() / 2 * dpi / 72
+    sizes = artist.get_sizes() if isinstance(artist, PathCollection) else ()
+    return float(np.sqrt(np.max(sizes))) / 2 * dpi / 72 if len(sizes) else 0.0
+
+
+#: One piece of data: (artist, (kind, geometry in display pixels), marker radius in pixels).
+_Data = tuple[Artist, tuple[str, object], float]
+
+
+def _data_paths(fig: Figure, renderer) -> Iterator[_Data]:
+    """Every drawn line, marker, collection, patch (bars, bands), image and arrow (annotation
+    arrows included) of the axes, with its geometry; not the axes' background or spines."""
     for ax in fig.axes:
         if not ax.get_visible():
             continue
-        for artist in ax.get_children():
-            if not artist.get_visible() or isinstance(artist, Legend) or artist is ax.patch:
+        frame = {id(ax.patch), *(id(spine) for spine in ax.spines.values())}
+        arrows = [t.arrow_patch for t in ax.texts if isinstance(t, Annotation)
+                  and t.get_visible() and t.arrow_patch is not None]
+        for artist in [*ax.get_children(), *arrows]:
+            if not artist.get_visible() or isinstance(artist, Legend) or id(artist) in frame:
                 continue
+            radius = _marker_radius(artist, fig.dpi)
             if isinstance(artist, Line2D):
                 xy = artist.get_transform().transform(artist.get_xydata())
                 if artist.get_linestyle() in ("None", "none", "", " ") or len(xy) == 1:
-                    yield artist, ("points", xy)
+                    yield artist, ("points", xy), radius
                 else:
-                    yield artist, ("line", xy)
+                    yield artist, ("line", xy), 0.0
+                    if radius:
+                        yield artist, ("points", xy), radius
             elif isinstance(artist, PathCollection):  # scatter markers, one point or many
                 offsets = artist.get_offsets()
                 if len(artist.get_paths()) and len(offsets):
-                    yield artist, ("points", artist.get_offset_transform().transform(offsets))
+                    xy = artist.get_offset_transform().transform(offsets)
+                    yield artist, ("points", xy), radius
             elif isinstance(artist, Collection):
                 offsets = artist.get_offsets()
                 if len(artist.get_paths()) and len(offsets) > 1:
-                    yield artist, ("points", artist.get_offset_transform().transform(offsets))
+                    xy = artist.get_offset_transform().transform(offsets)
+                    yield artist, ("points", xy), 0.0
                 else:
                     transform = artist.get_transform()
                     for path in artist.get_paths():
-                        yield artist, ("path", path.transformed(transform))
+                        yield artist, ("path", path.transformed(transform)), 0.0
             elif isinstance(artist, (FancyArrowPatch, AxesImage)):
-                yield artist, ("bbox", artist.get_window_extent(renderer))
+                yield artist, ("bbox", artist.get_window_extent(renderer)), 0.0
             elif isinstance(artist, Patch):  # bars, axvspan bands, shapes
-                yield artist, ("path", artist.get_path().transformed(artist.get_transform()))
+                path = artist.get_path().transformed(artist.get_transform())
+                yield artist, ("path", path), 0.0
 
 
-def _covers(box: Bbox, data: tuple[str, object]) -> bool:
+def _shown_region(box: Bbox, artist: Artist, radius: float) -> Bbox | None:
+    """The part of a legend's ``box`` where ``artist`` could be seen: inside its clip box
+    (data clipped by its axes is not drawn), reached by a marker's edge; None if empty."""
+    region = box.padded(-_TOLERANCE_PX)
+    clip = artist.get_clip_box() if artist.get_clip_on() else None
+    if clip is not None:
+        region = Bbox.intersection(region, clip)
+        if region is None or region.width <= 0 or region.height <= 0:
+            return None
+    return region.padded(radius) if radius else region
+
+
+def _covers(inner: Bbox, data: tuple[str, object]) -> bool:
     kind, value = data
-    inner = box.padded(-_TOLERANCE_PX)
     if kind == "points":
         xy = np.asarray(value)
         return bool(np.any((xy[:, 0] > inner.x0) & (xy[:, 0] < inner.x1)
@@ -235,8 +269,9 @@ def check_legibility(fig: Figure, *, dpi: float | None = None,
     problems += _overlaps(names, boxes)
     for lg in legends:
         box = lg.get_window_extent(renderer)
-        for artist, data in _data_paths(fig, renderer):
-            if _covers(box, data):
+        for artist, data, radius in _data_paths(fig, renderer):
+            region = _shown_region(box, artist, radius)
+            if region is not None and _covers(region, data):
                 label = artist.get_label()
                 what = repr(label) if label and not label.startswith("_") else \
                     type(artist).__name__

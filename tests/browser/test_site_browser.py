@@ -64,3 +64,14 @@ def test_every_relative_link_of_every_page_has_its_target(site: Path) -> None:
             if not (html.parent / urllib.parse.unquote(href)).exists():
                 broken.append(f"{html.relative_to(site)} -> {href}")
     assert not broken, broken[:20]
+
+
+def test_formulas_are_drawn_as_mathml_without_a_network(site: Path, page: Page) -> None:
+    """Notebook 02's formulas are MathML that chromium lays out (no MathJax is loaded)."""
+    page.goto((site / "notebooks" / "02_value_and_policy_iteration.html").as_uri())
+    page.wait_for_load_state("load")
+    widths = page.eval_on_selector_all(
+        "article math", "els => els.map(e => e.getBoundingClientRect().width)")
+    assert len(widths) >= 10 and all(w > 0 for w in widths), widths
+    text = page.inner_text("article")
+    assert "$\\gamma$" not in text and "\\leftarrow" not in text

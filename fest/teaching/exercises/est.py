@@ -176,9 +176,8 @@ def check_probable_histories_fn(probable: Callable[[History, float], object],
         "probable histories", probable, cases,
         usage="call it as probable(history, gamma) and return {state: [actions]}",
         read=_read_paths, what="every state's best path",
-        otherwise="scan from the end: the candidate of s_i is a_i followed by the best path "
-                  "of s_{i+1}, worth r_i + gamma * R(s_{i+1}); keep it if s_i has none yet "
-                  "or it is worth strictly more",
+        otherwise="none of the usual slips explains it: work out the best paths of a "
+                  "three-step history by hand and compare",
         passed=f"every state's best path matches Alg. 11 on {n + 3} histories")
 
 
@@ -256,8 +255,8 @@ def check_history_diff_fn(diff_history: Callable[[History], object], n_cases: in
         usage="call it as diff_history(history) and return a list of difference sets",
         read=_read_diffs, same=lambda got, want: got == list(want),
         what="the difference sets of the history",
-        otherwise="for each step i keep (b, states[i + 1][b]) for the variables b where "
-                  "states[i + 1] differs from states[i]",
+        otherwise="none of the usual slips explains it: write down the difference sets of "
+                  "a two-step history by hand and compare",
         passed=f"every difference set matches Alg. 8 on {n + 4} histories")
 
 

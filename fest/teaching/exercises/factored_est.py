@@ -340,15 +340,15 @@ def check_decays_until_pruned_fn(decays_until_pruned: Callable[[float, float], o
                               "threshold": expected - 1,
                               "one update too many: the leaf goes at the first update "
                               "that leaves xi below the threshold": expected + 1,
-                              "xi_decay ** n < threshold: n = log(threshold) / "
-                              "log(xi_decay), not the other way round":
+                              "the ratio of the two logarithms is upside down":
                                   round(1 / ratio) if ratio else None,
                           }))
     return check_function(
         "decays until pruned", decays_until_pruned, cases,
         usage="call it as decays_until_pruned(xi_decay, threshold) and return a whole number",
-        read=read_whole,         what="the number of updates until the leaf is pruned",
-        otherwise="the smallest n with xi_decay ** n < threshold",
+        read=read_whole, what="the number of updates until the leaf is pruned",
+        otherwise="none of the usual slips explains it: decay a weight of 1 by hand a few "
+                  "times and count",
         passed=f"the first update with xi < threshold on {n + 1} cases")
 
 
@@ -470,9 +470,9 @@ def check_add_state_diff(add_state_diff: Callable[[dict, list], object], n_cases
         "ADD-STATE-DIFF", add_state_diff, cases,
         usage="call it as add_state_diff(graph, S) and return the graph (label -> set of "
               "labels)",
-        read=_read_links,         what="the graph after adding S",
-        otherwise="one node per pair of S (reuse a label that exists), a link from each pair "
-                  "to the next, the node () for an empty S",
+        read=_read_links, what="the graph after adding S",
+        otherwise="none of the usual slips explains it: add two sets that share a pair to an "
+                  "empty graph by hand and compare",
         passed=f"the nodes and links of Alg. 9 on {n + 3} graphs")
 
 
@@ -744,8 +744,8 @@ def check_contains_fn(contains: Callable[[dict, set, list], object], n_cases: in
         "containment test", contains, cases,
         usage="call it as contains(graph, ends, S) and return True or False",
         read=_read_bool, what="the answer of the containment test",
-        otherwise="every pair has a node, each links to the next pair, and the last node "
-                  "(() for the empty set) holds an entry",
+        otherwise="none of the usual slips explains it: ask a graph of two stored sets by "
+                  "hand about one of them and about a set it does not hold",
         passed=f"Sec. 3.2's rule on {n} graphs (every stored set, its tails and random sets)")
 
 

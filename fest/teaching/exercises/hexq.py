@@ -146,8 +146,8 @@ def check_variable_order_fn(order: Callable[[list, int], object], n_cases: int =
         usage="call it as order(transitions, n_variables) and return a list of indices",
         read=_indices,
         what="HEXQ's order",
-        otherwise="count, per variable, the transitions whose next state has another value; "
-                  "sort by that count, most first",
+        otherwise="none of the usual slips explains it: count the changes of each variable "
+                  "in three transitions by hand",
         passed=f"most often changing first, ties in index order, on {n + 2} explorations")
 
 
@@ -222,6 +222,6 @@ def check_first_optimal_episode_fn(first_optimal: Callable[[list, int], object],
         "first optimal episode", first_optimal, cases,
         usage="call it as first_optimal(steps, optimal) and return an episode number or None",
         read=_episode, what="the first optimal episode",
-        otherwise="the first episode (from 1) whose steps are <= the optimal count; None if "
-                  "there is none",
+        otherwise="none of the usual slips explains it: read the answer off a curve of four "
+                  "episodes by hand",
         passed=f"the first episode with steps <= the optimum on {n + 2} curves")

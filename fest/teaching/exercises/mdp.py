@@ -289,7 +289,7 @@ def check_policy_value_fn(evaluate: Callable[[MDP, np.ndarray], object], n_cases
     >>> check_policy_value_fn(evaluate)
     [correct] policy value: V^pi solves the Bellman equation (2.1) on 21 MDPs
     >>> check_policy_value_fn(lambda mdp, policy: np.zeros(mdp.n_states)).hint[:24]
-    'V = r_pi + gamma P_pi V:'
+    'none of the usual slips '
     """
     n = check_int("n_cases", n_cases, minimum=1)
     rng = np.random.default_rng(seed + 2)
@@ -305,8 +305,8 @@ def check_policy_value_fn(evaluate: Callable[[MDP, np.ndarray], object], n_cases
         "policy value", evaluate, cases,
         usage="call it as evaluate(mdp, policy) and return one value per state",
         read=_vector, same=lambda got, want: np.allclose(got, want, atol=1e-6),
-        what="V^pi", otherwise="V = r_pi + gamma P_pi V: solve it, or iterate it until it "
-                               "stops changing; terminal states are 0",
+        what="V^pi", otherwise="none of the usual slips explains it: evaluate a policy of a "
+                               "two-state MDP by hand and compare",
         passed=f"V^pi solves the Bellman equation (2.1) on {n + 1} MDPs",
         errors={np.linalg.LinAlgError: "the linear system is singular: is gamma missing "
                                        "(V = r_pi + gamma P_pi V)?"})

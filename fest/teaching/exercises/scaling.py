@@ -116,10 +116,11 @@ def check_est_units_fn(units: Callable[[list], object]) -> Verdict:
     ``histories`` are added to it (ADD-HISTORY, no decay; docs/internals.md#size-units).
 
     The histories are the probable histories (Alg. 11) of random-action episodes of
-    distractor domains the notebook does not build: bases taxi, room and coffee with k = 0,
-    1, 3 and 7 distractors that flip with probability 0.2, plus no history and one history
-    of one step. The reference adds them to an
-    :class:`~fest.structures.est.ExtendedSequenceTree` and reads its size.
+    distractor domains the notebook does not build: bases taxi, room and coffee with k = 3,
+    5, 7 and 9 distractors that flip with probability 0.2 (notebook 10 uses taxi with k in
+    0, 1, 2, 4, 6, 8, 16, 32, 64, 128), plus no history and one history of one step. The
+    reference adds them to an :class:`~fest.structures.est.ExtendedSequenceTree` and reads
+    its size.
 
     Examples
     --------
@@ -132,7 +133,7 @@ def check_est_units_fn(units: Callable[[list], object]) -> Verdict:
     [correct] EST units: an edge 3 per action prefix, a tuple per state there on 14 cases
     """
     cases = []
-    domains = [(base, k) for base in ("taxi", "room", "coffee") for k in (0, 1, 3, 7)]
+    domains = [(base, k) for base in ("taxi", "room", "coffee") for k in (3, 5, 7, 9)]
     for i, (base, k) in enumerate(domains):
         env = make("distractors", base=base, k=k, flip=0.2)
         cases.append((f"{base} with k = {k}",
@@ -208,8 +209,8 @@ def check_parents_fn(parents: Callable[[object, str, str], object]) -> Verdict:
         "DBN parents", parents, cases,
         usage="call it as parents(fmdp, action, variable) and return a set of names",
         read=_names, what="the parent set",
-        otherwise="the variables tested anywhere in the CPT tree of the variable under the "
-                  "action; itself when it has no CPT",
+        otherwise="none of the usual slips explains it: read the parents of one variable "
+                  "off its CPT tree by hand",
         passed="every parent set of 3 models")
 
 
