@@ -56,7 +56,7 @@ _FORMULA = re.compile(r"\$\$(?P<d1>.+?)\$\$|\\\[(?P<d2>.+?)\\\]|\\\((?P<i1>.+?)\
 
 
 def render_math(page: str) -> tuple[str, list[str]]:
-    """``page`` (HTML) with its formulas as MathML, and the formulas left as TeX source.
+    r"""``page`` (HTML) with its formulas as MathML, and the formulas left as TeX source.
 
     Examples
     --------
