@@ -17,7 +17,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import fest
-from fest.learning.agents import make_learner
+from fest.learning.agents import Learner, make_learner, make_structure
 from fest.settings import READINGS, Settings
 from fest.structures.decay import DECAYS
 from fest.structures.est import ExtendedSequenceTree, update_tree
@@ -151,6 +151,19 @@ def test_lazy_learner_runs_like_the_eager_reference(method):
     else:
         assert [(c.states, c.actions, c.R) for c in eager.continuations()] == \
             [(c.states, c.actions, c.R) for c in lazy.continuations()]
+
+
+@pytest.mark.parametrize("decay", DECAYS)
+@pytest.mark.parametrize("method", ["est", "fest"])
+def test_memory_bytes_are_the_bytes_of_the_detail(method, decay):
+    env, s = fest.make("room"), READINGS["working"]
+    learner = Learner(env, s, make_structure(method, s, env, decay=decay),
+                      np.random.default_rng(0))
+    for e in range(3):
+        learner.run_episode(seed=0 if e == 0 else None)
+    structure = learner.structure
+    assert structure.size() > 0
+    assert structure.memory_bytes() == structure.size(detail=True, memory=True)["bytes"]
 
 
 def test_memory_detail_adds_deep_bytes():

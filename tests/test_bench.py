@@ -9,6 +9,7 @@ import gc
 import json
 import math
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,6 +19,7 @@ from fest.commands import bench
 from fest.domains.taxi import gym_to_xy
 from fest.errors import InvalidSettingsError, UnknownNameError
 from fest.experiments import benchmarks, timing
+from fest.experiments import benchmarks_bytes as bytes_profile
 from fest.experiments import benchmarks_structures as structures
 from fest.experiments import benchmarks_throughput as throughput
 from fest.experiments.benchmarks_base import Config, Goal
@@ -25,6 +27,7 @@ from fest.models.dp import policy_iteration
 from fest.settings import Settings
 from fest.structures.decay import DECAYS
 from fest.structures.est import ExtendedSequenceTree, update_tree
+from fest.structures.factored_est import FactoredEST
 
 #: Values that may be None, and why: the optional libraries, and q has no structure to decay.
 MAY_BE_NONE = {("env_steps", "ratio"): "gymnasium missing",
@@ -71,7 +74,8 @@ def test_quick_run_has_every_figure_with_finite_numbers(quick):
             assert verdict == {"goal": None, "met": None}
         else:
             met = {True: "met", False: "missed", None: "n/a"}[verdict["met"]]
-            assert line.startswith(f"{benchmarks.TITLES[key]} (goal {goal.text}: {met}): "), line
+            assert line.startswith(f"{benchmarks.TITLES[key]} (goal {goal.text}: {met}"), line
+            assert ("; why: " in line) == (verdict["met"] is False and key in benchmarks.PROFILED)
             assert verdict == {"goal": goal.text, "met": goal.met(results["figures"][key])}
     assert [line.split()[0] for line in figure_lines] == ["1", "2", "3", "4", "5", "6", "memory",
                                                           "7", "8", "9"]
@@ -100,7 +104,10 @@ def test_json_file_schema(quick):
     assert set(figures["agent_episodes"]) == {"q", "est", "fest"}
     assert set(figures["memory"]) == {"none", "q", "est", "fest"}
     profile = open(written["profile"]).read()
-    assert profile.count("=== ") == 8 and "cumulative" in profile
+    assert profile.count("=== ") == 8 + 3 and "cumulative" in profile  # update, training
+    for section in ("objects kept after the replay", "where the bytes go",
+                    "would a struct-of-arrays layout reach the goals"):
+        assert section in profile, section
     assert lines[-1] == f"wrote {out} and {written['profile']} in {results['bench_seconds']:.0f} s"
 
 
@@ -231,6 +238,76 @@ def test_deep_sizeof_counts_shared_objects_once_and_skips_types():
                                                  + sys.getsizeof("k") + sys.getsizeof(shared)
                                                  + sys.getsizeof(1.5))
     assert timing.deep_sizeof([shared], skip=(list,)) == 0
+    by_type = {}
+    total = timing.deep_sizeof({"k": shared}, by_type=by_type)
+    assert by_type == {"dict": [1, sys.getsizeof({"k": shared}), 1],
+                       "str": [1, sys.getsizeof("k"), 0],
+                       "list": [1, sys.getsizeof(shared), 1],
+                       "float": [1, sys.getsizeof(1.5), 0]}
+    assert sum(b for _, b, _ in by_type.values()) == total
+
+
+def test_deep_sizeof_reads_slots_raw_not_through_a_computed_attribute():
+    class Stored:
+        __slots__ = ("a", "value")
+
+    class Computed(Stored):
+        __slots__ = ("raw",)
+        value = property(lambda self: self.raw * 0.5)  # a new float at every read
+
+    obj = Computed()
+    obj.raw = 3.0  # "value" and "a" are never set: only the raw float is held
+    assert timing.deep_sizeof(obj) == sys.getsizeof(obj) + sys.getsizeof(3.0)
+    assert timing.deep_sizeof(obj) == timing.deep_sizeof(obj)  # no temporaries, no id reuse
+
+
+@pytest.mark.parametrize("decay", DECAYS)
+def test_item_counts_add_up_to_the_units(decay):
+    env = fest.make("taxi")
+    episodes = structures.policy_episodes(fest.make("distractors", k=0), 4, 60, 0.1, seed=0)
+    s = Settings()
+    for structure in (ExtendedSequenceTree(s, decay=decay),
+                      FactoredEST(s, variables=env.variables, decay=decay)):
+        for h in episodes:
+            update_tree(structure, h, s)
+        by_type = {}
+        timing.deep_sizeof(structure, skip=(Settings,), by_type=by_type)
+        c = bytes_profile.item_counts(structure, by_type)
+        if isinstance(structure, ExtendedSequenceTree):
+            units = 3 * c["nodes"] + (len(env.variables) + 2) * c["tuples"]
+        else:
+            units = (3 * c["nodes"] + 2 * c["tree_edges"] + 2 * c["leaves"]
+                     + 2 * c["graph_nodes"] + c["links"] + 3 * c["entries"])
+        assert units == structure.size() > 0
+        assert c["dict_entries"] >= c["nodes"]  # every edge sits in a children dict
+        assert (c["live_records"] > 0) == (decay == "lazy")
+
+
+def test_soa_estimate_and_tables_by_hand():
+    assert bytes_profile.table_bytes(4) == (8 * 12, 0.5)  # the smallest table: 8 slots
+    assert bytes_profile.table_bytes(5) == (16 * 12, 5 / 16)
+    assert bytes_profile.table_bytes(6, 4, 4, 0.75) == (8 * 8, 6 / 8)
+    counts = {"nodes": 10, "tuples": 20, "live_records": 30}
+    eager = bytes_profile.soa_estimate(counts, k=2, lazy=False, per_dict_entry=100.0)
+    # a node row: action, parent, psi (16 B); a tuple row: 2 values, node, xi, R (28 B)
+    assert eager["columns"] == 10 * 16 + 20 * 28 and eager["heap"] == 0
+    assert eager["dict_index"] == 30 * 100.0
+    assert eager["table_index"] == (32 + 64) * 12  # 10 keys in 32 slots, 20 in 64
+    lazy = bytes_profile.soa_estimate(counts, k=2, lazy=True, per_dict_entry=100.0)
+    assert lazy["columns"] == eager["columns"] + 30 * 4  # a stamp per decaying item
+    assert lazy["heap"] == 30 * 8 * 1.25
+    assert 50 < bytes_profile.dict_entry_bytes(1000) < 200
+
+
+def test_lookups_find_what_is_stored():
+    est = ExtendedSequenceTree(Settings())
+    est.add_history(fest.history.History([(0, 1), (1, 1)], [2], [1.0]))
+    seconds = bytes_profile.lookup_seconds(est, number=10)
+    assert set(seconds) == {"child/children", "child/dict", "child/table",
+                            "tuple/continuation", "tuple/dict", "tuple/table"}
+    keys, values, mask = bytes_profile._table({7: 70, 15: 150, 23: 230})
+    assert [bytes_profile._probe(keys, values, mask, k) for k in (7, 15, 23, 8)] == \
+        [70, 150, 230, -1]
 
 
 def test_harness_validation():
@@ -274,6 +351,18 @@ def test_printed_line_names_the_goal_and_verdict():
         assert bench._line("env_steps", results, Config.quick()) == (
             f"{benchmarks.TITLES['env_steps']} (goal fest/gymnasium >= 1: {word}): 0.50x (10 vs "
             "20 steps/s)")
+
+
+def test_a_missed_goal_points_to_the_profile_sections():
+    results = {"failures": {}, "figures": {"update_time": {"taxi/episode": {
+        "ratio": 1.7, "seconds_a": 0.017, "seconds_b": 0.01,
+        "decay": {"est": "lazy", "fest": "lazy"}}}},
+        "goals": {"update_time": {"goal": "x <= 1.6", "met": False}}}
+    line = bench._line("update_time", results, Config.quick(), Path("p.txt"))
+    assert f"missed; why: p.txt, sections {benchmarks.PROFILED['update_time']}):" in line
+    results["goals"]["update_time"]["met"] = True
+    assert "why" not in bench._line("update_time", results, Config.quick(), Path("p.txt"))
+    assert set(benchmarks.PROFILED) <= set(benchmarks.FIGURES)
 
 
 # --- the work the figures time ----------------------------------------------------------------

@@ -255,9 +255,7 @@ def test_measure_bytes_records_the_deep_bytes_after_each_episode():
     rows, learner = run_one("taxi", "fest", run=0, episodes=3, seed=0, settings=s,
                             measure_bytes=True)
     detail = learner.structure.size(detail=True, memory=True)
-    # deep bytes count Python objects, some of them shared with the process (small ints,
-    # cached tuples): a few dozen bytes of hundreds of thousands vary with the process' past
-    assert rows["tree_bytes"].iloc[-1] == pytest.approx(detail["bytes"], rel=1e-3)
+    assert rows["tree_bytes"].iloc[-1] == detail["bytes"]
     assert (rows["tree_bytes"] > rows["tree_size"]).all()  # a unit takes more than a byte
     plain, _ = run_one("taxi", "fest", run=0, episodes=3, seed=0, settings=s)
     assert (plain["tree_bytes"] == 0).all()

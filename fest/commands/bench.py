@@ -10,7 +10,9 @@ reported on its line (``FAILED``, the exception and where it was raised; the tra
 to ``failures`` in the JSON file), the other figures still run, and the exit code is 1.
 
 The JSON results go to ``--out`` (default ``bench.json`` in the current folder, which git
-ignores), the cProfile listings of figure 1 next to it (``<out stem>_profile.txt``). The
+ignores), the profiles next to it (``<out stem>_profile.txt``: cProfile listings of figures
+1 and 7, the objects and bytes of the structures, and a struct-of-arrays estimate); a missed
+goal's line names the sections that show why. The
 committed results that notebook 10 reads, ``data/bench.json`` and ``data/bench_profile.txt``
 of the repository, are rewritten only with ``--update-committed``.
 """
@@ -27,7 +29,7 @@ from typing import Any
 
 from fest.checks import check_output
 from fest.commands.base import count
-from fest.experiments.benchmarks import FIGURES, TITLES, run_bench
+from fest.experiments.benchmarks import FIGURES, PROFILED, TITLES, run_bench
 from fest.experiments.benchmarks_base import DECAY_CHOICES, Config
 from fest.experiments.timing import MIN_REPEATS, machine_info
 
@@ -51,8 +53,8 @@ def run_and_print(config: Config, out: Path | None = None, profile_out: Path | N
     out : Path, optional
         The JSON file (parents created); None writes nothing.
     profile_out : Path, optional
-        Where the cProfile listings of ``update_time`` go; default next to ``out``
-        (``<out stem>_profile.txt``); None with ``out`` None discards them.
+        Where the profiles (:data:`fest.experiments.benchmarks.PROFILED`) go; default next
+        to ``out`` (``<out stem>_profile.txt``); None with ``out`` None discards them.
     only : iterable of str, optional
         Keys of :data:`fest.experiments.benchmarks.FIGURES` to measure; default all.
     echo : callable
@@ -75,7 +77,8 @@ def run_and_print(config: Config, out: Path | None = None, profile_out: Path | N
         profile_out = out.with_name(f"{out.stem}_profile.txt")
     profile = io.StringIO()
     results = run_bench(config, only=only, profile=profile, machine=machine,
-                        report=lambda key, so_far: echo(_line(key, so_far, config)))
+                        report=lambda key, so_far: echo(_line(key, so_far, config,
+                                                              profile_out)))
     if profile_out is not None:
         profile_out.parent.mkdir(parents=True, exist_ok=True)
         profile_out.write_text(profile.getvalue())
@@ -90,8 +93,11 @@ def run_and_print(config: Config, out: Path | None = None, profile_out: Path | N
     return results
 
 
-def _line(key: str, results: Mapping[str, Any], config: Config) -> str:
-    """The printed line of figure ``key``: title, goal and verdict, numbers (or the failure)."""
+def _line(key: str, results: Mapping[str, Any], config: Config,
+          profile: Path | None = None) -> str:
+    """The printed line of figure ``key``: title, goal and verdict, numbers (or the failure);
+    a missed goal names the sections of ``profile`` that show where the time or memory
+    goes."""
     failure = results["failures"].get(key)
     if failure is not None:
         return (f"{TITLES[key]}: FAILED, {failure['error']} (raised at {failure['where']}); "
@@ -102,6 +108,8 @@ def _line(key: str, results: Mapping[str, Any], config: Config) -> str:
     else:
         met = {True: "met", False: "missed", None: "n/a"}[goal["met"]]
         verdict = f"goal {goal['goal']}: {met}"
+        if goal["met"] is False and profile is not None and key in PROFILED:
+            verdict += f"; why: {profile}, sections {PROFILED[key]}"
     return f"{TITLES[key]} ({verdict}): {_LINES[key](results['figures'][key], config)}"
 
 
@@ -225,7 +233,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                        help="write the committed results data/bench.json (and "
                             "data/bench_profile.txt) of the repository instead")
     parser.add_argument("--profile-out", type=Path, default=None, metavar="FILE",
-                        help="the cProfile listings (default: <out stem>_profile.txt)")
+                        help="the profiles: where time and memory go (default: <out "
+                             "stem>_profile.txt)")
     parser.add_argument("--repeats", type=count(MIN_REPEATS), default=MIN_REPEATS, metavar="N",
                         help=f"interleaved repetitions per comparison (>= {MIN_REPEATS})")
     parser.add_argument("--seed", type=count(0), default=0, help="master seed (default: 0)")

@@ -88,7 +88,7 @@ from fest.experiments.benchmarks_throughput import (
 )
 from fest.experiments.timing import machine_info
 
-__all__ = ["FIGURES", "GOALS", "TITLES", "run_bench"]
+__all__ = ["FIGURES", "GOALS", "PROFILED", "TITLES", "run_bench"]
 
 #: Keys of ``results["figures"]``, in the order they are measured and printed.
 FIGURES = ("update_time", "lazy_decay", "size_distractors", "env_steps", "value_iteration",
@@ -101,6 +101,11 @@ TITLES = {"update_time": "1 update time F-EST/EST", "lazy_decay": "2 lazy/eager 
           "agent_episodes": "6 agent throughput on taxi", "memory": "memory",
           "training": "7 training steps/s on taxi / gymnasium Taxi-v4 raw steps/s",
           "bytes_per_unit": "8 deep bytes per unit", "bytes_vs_units": "9 F-EST/EST bytes vs units"}
+#: The sections of the profile file that show where the time or memory of a figure goes.
+PROFILED = {"update_time": "=== fest UPDATE-TREE, ### <case>: F-EST/EST update time",
+            "training": "=== <method> training",
+            "bytes_per_unit": "### where the bytes go, ### would a struct-of-arrays layout",
+            "bytes_vs_units": "### F-EST/EST, units against bytes"}
 #: The goal of each figure; None for a figure without one (a throughput, a footprint).
 GOALS: dict[str, Goal | None] = {
     "update_time": UPDATE_TIME_GOAL, "lazy_decay": LAZY_DECAY_GOAL,
@@ -126,7 +131,8 @@ def run_bench(config: Config, only: Iterable[str] | None = None,
     only : iterable of str, optional
         Keys of :data:`FIGURES` to measure (in :data:`FIGURES` order); default all.
     profile : text stream, optional
-        Receives the cProfile listings of ``update_time``; default discarded.
+        Receives the profiles of :data:`PROFILED` (cProfile listings of ``update_time`` and
+        ``training``, the objects and bytes of the structures); default discarded.
     report : callable (key, results), optional
         Called after each figure with its key and the results so far (to print it).
     machine : mapping, optional
@@ -157,8 +163,8 @@ def run_bench(config: Config, only: Iterable[str] | None = None,
         "value_iteration": lambda: figure_value_iteration(config),
         "agent_episodes": lambda: figure_agent_episodes(config),
         "memory": lambda: figure_memory(config),
-        "training": lambda: figure_training(config),
-        "bytes_per_unit": lambda: figure_bytes_per_unit(config),
+        "training": lambda: figure_training(config, profile),
+        "bytes_per_unit": lambda: figure_bytes_per_unit(config, profile),
         "bytes_vs_units": lambda: figure_bytes_vs_units(config),
     }
     results: dict[str, Any] = {

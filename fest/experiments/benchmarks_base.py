@@ -7,6 +7,9 @@ The figures themselves are in :mod:`fest.experiments.benchmarks_structures` (fig
 
 from __future__ import annotations
 
+import cProfile
+import io
+import pstats
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -17,7 +20,7 @@ from fest.experiments.timing import MIN_REPEATS
 from fest.settings import Settings
 from fest.structures.decay import DECAYS
 
-__all__ = ["DECAY_CHOICES", "LEARNER_SETTINGS", "Config", "Goal"]
+__all__ = ["DECAY_CHOICES", "LEARNER_SETTINGS", "Config", "Goal", "write_profile"]
 
 #: Values of ``--decay``: ``auto`` or one of the structures' decays.
 DECAY_CHOICES = ("auto", *DECAYS)
@@ -188,3 +191,12 @@ class Goal:
         if self.op == "<=":
             return all(v <= self.bound for v in values)
         return all(v >= self.bound for v in values)
+
+
+def write_profile(stream: io.TextIOBase, title: str, profiler: cProfile.Profile,
+                  top: int = 15) -> None:
+    """Write a ``=== title ===`` section: the ``top`` entries by own and by cumulative time."""
+    stream.write(f"\n=== {title} ===\n")
+    for key in ("tottime", "cumulative"):
+        stats = pstats.Stats(profiler, stream=stream)
+        stats.strip_dirs().sort_stats(key).print_stats(top)

@@ -9,17 +9,19 @@ figure's goal is the constant next to it.
 from __future__ import annotations
 
 import cProfile
+import gc
 import io
-import pstats
 import statistics
 import time
+import tracemalloc
 from collections.abc import Callable, Iterable, Mapping
 from typing import Any
 
 import numpy as np
 
 from fest.domains import make
-from fest.experiments.benchmarks_base import LEARNER_SETTINGS, Config, Goal
+from fest.experiments.benchmarks_base import LEARNER_SETTINGS, Config, Goal, write_profile
+from fest.experiments.benchmarks_bytes import BYTES_GOAL, RATIO_TOLERANCE, write_bytes_profile
 from fest.experiments.timing import deep_sizeof, interleaved, paired_ratio
 from fest.learning.agents import make_learner
 from fest.models.dp import value_iteration
@@ -164,24 +166,56 @@ def figure_update_time(config: Config, profile: io.TextIOBase) -> dict[str, Any]
             for name, decay in decays.items():
                 profiler = cProfile.Profile()
                 profiler.runcall(makers[f"{name}/{decay}"]())
-                _write_profile(profile, f"{name} UPDATE-TREE on {domain}, decay_every="
+                write_profile(profile, f"{name} UPDATE-TREE on {domain}, decay_every="
                                         f"{schedule!r}, decay={decay}, "
                                         f"{len(episodes)} episodes", profiler)
+            _write_objects(profile, f"{domain}/{schedule}", out[f"{domain}/{schedule}"],
+                           {name: _kept_objects(build, decays[name], episodes, settings)
+                            for name, build in builders.items()})
     return out
+
+
+def _kept_objects(build: Builder, decay: str, episodes: list[History],
+                  settings: Settings) -> tuple[int, int]:
+    """(memory blocks the structure holds after the replay, its units), by tracemalloc."""
+    gc.collect()
+    tracemalloc.start()
+    try:
+        structure = build(settings, decay)
+        _replay(structure, episodes, settings)()
+        gc.collect()
+        blocks = sum(stat.count for stat in tracemalloc.take_snapshot().statistics("filename"))
+    finally:
+        tracemalloc.stop()
+    return blocks, int(structure.size())
+
+
+def _write_objects(stream: io.TextIOBase, case: str, row: Mapping[str, Any],
+                   kept: Mapping[str, tuple[int, int]]) -> None:
+    """Why F-EST/EST update time is what it is: the objects each structure makes and keeps.
+
+    Both structures touch one psi and one xi per stored step (the same lazy clocks); what
+    differs is what a new item costs: an EST node is a node and a tuple, an F-EST graph
+    node a graph, a graph node, its entry dict and an entry (Python objects, each
+    allocated, initialised and later scanned by the collector).
+    """
+    (fest_blocks, fest_units), (est_blocks, est_units) = kept["fest"], kept["est"]
+    stream.write(
+        f"\n### {case}: F-EST/EST update time {row['ratio']:.2f} (goal {UPDATE_TIME_GOAL.bound:g})"
+        f"; objects kept after the replay (tracemalloc blocks) F-EST {fest_blocks}, EST "
+        f"{est_blocks}: {fest_blocks / max(est_blocks, 1):.2f}x, for "
+        f"{fest_units / max(est_units, 1):.2f}x the units. Both touch one psi and one xi per "
+        "stored step through the same lazy clocks; F-EST also walks a difference graph per "
+        "step and makes several Python objects per new item (graph, graph node, its entry "
+        "dict, entry, dependant record) where EST makes one or two (node, tuple): the time "
+        "above 1 follows the objects made, which only a layout without an object per item "
+        "(struct of arrays) would remove.\n")
 
 
 def _replay_maker(build: Builder, decay: str, episodes: list[History],
                   settings: Settings) -> Callable[[], Callable[[], None]]:
     """A maker (:func:`interleaved`): a fresh structure, then the replay of ``episodes``."""
     return lambda: _replay(build(settings, decay), episodes, settings)
-
-
-def _write_profile(stream: io.TextIOBase, title: str, profiler: cProfile.Profile,
-                   top: int = 15) -> None:
-    stream.write(f"\n=== {title} ===\n")
-    for key in ("tottime", "cumulative"):
-        stats = pstats.Stats(profiler, stream=stream)
-        stats.strip_dirs().sort_stats(key).print_stats(top)
 
 
 # -- figure 2 ----------------------------------------------------------------------------------
@@ -430,7 +464,8 @@ FOOTPRINT_DOMAINS: dict[str, tuple[str, dict[str, Any]]] = {
 PER_UNIT_DOMAINS = ("taxi", "room")
 
 
-def _footprints(config: Config, domains: Iterable[str]) -> dict[str, Any]:
+def _footprints(config: Config, domains: Iterable[str],
+                kept: dict[str, Any] | None = None) -> dict[str, Any]:
     """Units and deep bytes of EST and F-EST after the same episodes, per domain.
 
     The episodes are those of an EST learner ("working" reading, ``config.footprint_episodes``
@@ -438,7 +473,8 @@ def _footprints(config: Config, domains: Iterable[str]) -> dict[str, Any]:
     distinct states long (minutes of UPDATE-TREE), those of figure 3 (the epsilon-greedy
     optimal taxi policy, ``config.size_episodes`` episodes of at most
     ``config.size_max_steps`` steps). Each structure gets UPDATE-TREE on them with the
-    learners' default decay (lazy) and, for comparison, eager decay.
+    learners' default decay (lazy) and, for comparison, eager decay. ``kept`` receives
+    the structures, by ``"<domain>/<name>/<decay>"``.
     """
     settings = READINGS["working"].replace(max_steps=config.agent_max_steps)
     out: dict[str, Any] = {}
@@ -459,7 +495,9 @@ def _footprints(config: Config, domains: Iterable[str]) -> dict[str, Any]:
                 for h in episodes:
                     update_tree(structure, h, settings)
                 units = structure.size()
-                bytes_ = structure.size(detail=True, memory=True)["bytes"]
+                bytes_ = structure.memory_bytes()
+                if kept is not None:
+                    kept[f"{key}/{structure_name}/{decay}"] = structure
                 row[f"{structure_name}/{decay}"] = {
                     "units": units, "bytes": bytes_, "bytes_per_unit": bytes_ / max(units, 1)}
             est, fest = row[f"est/{decay}"], row[f"fest/{decay}"]
@@ -473,20 +511,27 @@ def _footprints(config: Config, domains: Iterable[str]) -> dict[str, Any]:
 
 
 #: The goal of ``bytes_per_unit`` (the learners' default decay, lazy).
-BYTES_PER_UNIT_GOAL = Goal("deep bytes per unit, EST and F-EST, lazy decay", "<=", 16,
+BYTES_PER_UNIT_GOAL = Goal("deep bytes per unit, EST and F-EST, lazy decay", "<=", BYTES_GOAL,
                            lambda figure: [row[f"{n}/lazy"]["bytes_per_unit"]
                                            for row in figure.values() for n in ("est", "fest")])
 
 
-def figure_bytes_per_unit(config: Config) -> dict[str, Any]:
-    """Deep bytes per unit of EST and F-EST on taxi and room (:func:`_footprints`)."""
-    return _footprints(config, PER_UNIT_DOMAINS)
+def figure_bytes_per_unit(config: Config, profile: io.TextIOBase) -> dict[str, Any]:
+    """Deep bytes per unit of EST and F-EST on taxi and room (:func:`_footprints`).
+
+    Where the bytes go, and what a struct-of-arrays layout of the same items would take,
+    goes to ``profile`` (:func:`fest.experiments.benchmarks_bytes.write_bytes_profile`).
+    """
+    kept: dict[str, Any] = {}
+    figure = _footprints(config, PER_UNIT_DOMAINS, kept)
+    write_bytes_profile(profile, kept)
+    return figure
 
 
 #: The goal of ``bytes_vs_units``: |(F-EST/EST in bytes) / (F-EST/EST in units) - 1|.
-BYTES_VS_UNITS_GOAL = Goal("|(F-EST/EST bytes) / (F-EST/EST units) - 1|, lazy decay", "<=",
-                           0.1, lambda figure: [abs(row["ratio/lazy"]["bytes_over_units"] - 1)
-                                                for row in figure.values()])
+BYTES_VS_UNITS_GOAL = Goal(
+    "|(F-EST/EST bytes) / (F-EST/EST units) - 1|, lazy decay", "<=", RATIO_TOLERANCE,
+    lambda figure: [abs(row["ratio/lazy"]["bytes_over_units"] - 1) for row in figure.values()])
 
 
 def figure_bytes_vs_units(config: Config) -> dict[str, Any]:

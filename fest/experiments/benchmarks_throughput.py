@@ -7,6 +7,8 @@ Each figure with a goal has it as the constant next to it.
 
 from __future__ import annotations
 
+import cProfile
+import io
 import os
 import statistics
 import subprocess
@@ -19,7 +21,7 @@ import numpy as np
 
 from fest.domains import make
 from fest.errors import InvalidSettingsError
-from fest.experiments.benchmarks_base import LEARNER_SETTINGS, Config, Goal
+from fest.experiments.benchmarks_base import LEARNER_SETTINGS, Config, Goal, write_profile
 from fest.experiments.runs import run
 from fest.experiments.timing import compare, interleaved, paired_ratio
 from fest.learning.agents import make_structure
@@ -232,7 +234,7 @@ TRAINING_GOAL = Goal("training steps/s / gymnasium raw Taxi-v4 steps/s, as a sha
                      lambda figure: [figure[m]["ratio"] / b for m, b in TRAINING_BOUNDS.items()])
 
 
-def figure_training(config: Config) -> dict[str, Any]:
+def figure_training(config: Config, profile: io.TextIOBase) -> dict[str, Any]:
     """Training steps per second on taxi over Gymnasium's raw Taxi-v4 step rate (interleaved).
 
     Each repetition times, for each learner of :data:`TRAINING_BOUNDS`, a fresh
@@ -241,7 +243,8 @@ def figure_training(config: Config) -> dict[str, Any]:
     ``config.env_steps`` ``step`` calls of ``gymnasium.make("Taxi-v4").unwrapped`` with
     uniformly random actions (reset on termination), all in this process. The ratio of a
     method is the median over repetitions of (its steps per second / gymnasium's of the same
-    repetition). Gymnasium missing: the figure fails.
+    repetition). Gymnasium missing: the figure fails. One more run of each learner is
+    profiled with cProfile into ``profile``.
     """
     import gymnasium  # optional: the comparison needs it, fest does not
 
@@ -274,6 +277,10 @@ def figure_training(config: Config) -> dict[str, Any]:
                   "ratio": statistics.median(r / g for r, g in zip(rates, gym_rates,
                                                                    strict=True)),
                   "bound": TRAINING_BOUNDS[m]}
+        profiler = cProfile.Profile()
+        profiler.runcall(makers[m]())
+        write_profile(profile, f"{m} training on taxi, reading working, "
+                               f"{config.training_episodes} episodes", profiler)
     return out
 
 

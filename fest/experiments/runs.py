@@ -188,7 +188,7 @@ def run_one(domain: EnvSpec, method: str, run: int, episodes: int, seed: int,
     rows = []
     for e in range(episodes):
         result = learner.run_episode(seed=env_seed if e == 0 else None)
-        nbytes = structure.size(detail=True, memory=True)["bytes"] if measure else 0
+        nbytes = structure.memory_bytes() if measure else 0
         rows.append({"run": run, "episode": e + 1, **dataclasses.asdict(result),
                      "tree_bytes": nbytes})
         if on_episode is not None:
@@ -233,8 +233,9 @@ def run(domain: EnvSpec, method: str, runs: int, episodes: int, seed: int,
         method its own (:func:`run_seed_sequence`).
     measure_bytes : bool
         Fill ``tree_bytes`` with the deep bytes of the structure after each episode
-        (``structure.size(detail=True, memory=True)["bytes"]``, a walk of every object:
-        slower); off, the column holds 0.
+        (``structure.memory_bytes()``, the ``"bytes"`` of ``size(detail=True,
+        memory=True)`` without the parts; a walk of every object: slower); off, the column
+        holds 0.
 
     Returns
     -------

@@ -207,13 +207,14 @@ class DifferenceGraph:
             (unless ``check=False``).
         """
         S = _check_diff(S) if check else S
-        current = None  # line 2
-        for i, label in enumerate(S):  # line 3
-            current = self._node(label)  # lines 4-9
-            if i < len(S) - 1:  # line 10, erratum i < k (0-based: i + 1 < k)
-                if S[i + 1] not in current._out:
-                    current._out += (self._node(S[i + 1]).label,)  # line 11
-                    self._n_links += 1
+        nodes, current = self.nodes, None  # line 2
+        for label in S:  # line 3
+            node = nodes.get(label) or self._node(label)  # lines 4-9
+            # line 10, erratum i < k: every pair links to the next, the last included
+            if current is not None and label not in current._out:
+                current._out += (node.label,)  # line 11
+                self._n_links += 1
+            current = node
         if current is None:  # lines 14-16
             current = self._node(EMPTY)
         entry = current.D.get((link, key))
@@ -242,10 +243,12 @@ class DifferenceGraph:
             If ``S`` is not sorted (variable, value) index pairs with distinct variables
             (unless ``check=False``).
         """
-        labels = (_check_diff(S) if check else S) or (EMPTY,)
-        for i, label in enumerate(labels):
-            node = self.nodes.get(label)
-            if node is None or (i + 1 < len(labels) and labels[i + 1] not in node._out):
+        nodes, node = self.nodes, None
+        for label in (_check_diff(S) if check else S) or (EMPTY,):
+            if node is not None and label not in node._out:  # the previous node links here
+                return None
+            node = nodes.get(label)
+            if node is None:
                 return None
         return node.D.get((link, key))
 

@@ -21,7 +21,9 @@ It has the interface of :class:`fest.structures.est.ExtendedSequenceTree` (docs/
 
 from __future__ import annotations
 
+from collections import defaultdict
 from collections.abc import Iterable, Iterator, Mapping, Sequence
+from functools import partial
 from typing import Any
 
 import networkx as nx
@@ -148,9 +150,15 @@ class FactoredEST(SequenceBase):
         self._records = StartRecords(self._labels) if starts == "delta" else None
         # units of a graph node: (variable, value), or one reference to an interned label
         self._node_units = 1 if starts == "delta" else 2
+        # the entries of every graph: one maker for all graphs, not a closure per graph (the
+        # structure tells a lazy entry its node and graph node when it stores it)
+        self._new_entry: Any = Entry
         if decay == "lazy":
-            # link -> the entries linked to it, removed with it (Alg. 15's LS)
-            self._dependents: dict[object, dict[Entry, None]] = {}
+            self._new_entry = partial(LazyEntry, clock=self._xi)
+            # link -> the entries linked to it, removed with it (Alg. 15's LS); a defaultdict
+            # makes a link's dict only when its first entry comes (setdefault(link, {})
+            # would build a dict at every new entry)
+            self._dependents: defaultdict[object, dict[Entry, None]] = defaultdict(dict)
 
     # -- validation ---------------------------------------------------------------------
     def _check_state(self, state: Sequence[int]) -> State:
@@ -267,8 +275,8 @@ class FactoredEST(SequenceBase):
                 if not created:  # the last node already held this link: one entry per link
                     entry.visit(G[p], alpha)
                 elif lazy:
-                    entry.label = diff[-1] if diff else EMPTY
-                    self._dependents.setdefault(link, {})[entry] = None
+                    entry.label, entry.node = diff[-1] if diff else EMPTY, edge.child
+                    self._dependents[link][entry] = None
             current, before = edge.child, p  # line 37
             if exact:
                 link = entry
@@ -309,11 +317,7 @@ class FactoredEST(SequenceBase):
 
     def _new_graph(self) -> DiffNode:
         """A node holding an empty difference graph (its entries decay lazily if xi do)."""
-        if self.decay == "eager":
-            return DiffNode(DifferenceGraph(labels=self._labels))
-        node = DiffNode(DifferenceGraph(
-            lambda link, R, key: LazyEntry(link, R, key, self._xi, node), self._labels))
-        return node
+        return DiffNode(DifferenceGraph(self._new_entry, self._labels))
 
     # -- Alg. 15 ------------------------------------------------------------------------
     def update(self) -> None:
@@ -431,10 +435,14 @@ class FactoredEST(SequenceBase):
                 self._dependents.pop(leaf, None)
             self._drop_starts(node)
             return
-        for _, entry in node.content.entries():
-            self._xi.forget(entry)
-            self._dependents.pop(entry, None)
-            self._dependents.get(entry.link, {}).pop(entry, None)
+        dependents = self._dependents
+        for graph_node in node.content.nodes.values():  # in any order: forgetting commutes
+            for entry in graph_node.D.values():
+                self._xi.forget(entry)
+                dependents.pop(entry, None)
+                linked = dependents.get(entry.link)
+                if linked is not None:
+                    linked.pop(entry, None)
 
     # -- restoring a saved structure ----------------------------------------------------
     def saved_starts(self) -> tuple[list[tuple[int, ...]], list[tuple[int, tuple]]]:
@@ -600,8 +608,8 @@ class FactoredEST(SequenceBase):
         self._units += 3 + max(len(diff or ()) - 1, 0)
         restore(entry, "xi", xi)
         if isinstance(entry, LazyEntry):  # the bookkeeping add_history does for a new entry
-            entry.label = label
-            self._dependents.setdefault(link, {})[entry] = None
+            entry.label, entry.node = label, node
+            self._dependents[link][entry] = None
         return entry
 
     # -- reading ------------------------------------------------------------------------

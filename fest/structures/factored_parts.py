@@ -72,14 +72,14 @@ class LazyLeaf(RawSlots, Leaf):
 
 class LazyEntry(RawSlots, Entry):
     """A graph entry whose xi decays on read (``node``: its F-EST node; ``label``: its
-    graph node)."""
+    graph node; both None until the structure that stores the entry sets them)."""
 
     __slots__ = ("_clock", "_stamp", "_value", "label", "node")
     xi = DecayedValue()
 
-    def __init__(self, link: object, R: float, diff: Diff | None, clock: LazyDecay,
-                 node: DiffNode) -> None:
-        self._clock, self.node = clock, node
+    def __init__(self, link: object, R: float, diff: Diff | None, clock: LazyDecay) -> None:
+        self._clock = clock
+        self.node: DiffNode | None = None
         self.label: tuple[int, ...] | None = None
         super().__init__(link, R, diff)
 

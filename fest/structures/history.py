@@ -226,7 +226,9 @@ def state_diff(before: tuple[int, ...], after: tuple[int, ...]) -> Diff:
     if len(before) != len(after):
         raise InvalidHistoryError(
             f"states of different lengths {len(before)} and {len(after)}: {before} -> {after}")
-    return tuple((b, v) for b, (u, v) in enumerate(zip(before, after, strict=True)) if u != v)
+    # a list comprehension by index: half the time of a generator over enumerate(zip(...)),
+    # and the agent loop computes one per step while a sequence is active
+    return tuple([(b, after[b]) for b in range(len(before)) if before[b] != after[b]])
 
 
 def history_diff(history: History) -> FactoredHistory:

@@ -10,7 +10,7 @@ difference graph). :class:`Node` and :class:`Edge` are that common skeleton,
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from typing import Any, Generic, Protocol, TypeVar
 
 from fest.errors import InvalidModelError, InvalidSettingsError
@@ -155,20 +155,53 @@ class SequenceBase:
             forget(e.child)
             stack.extend(e.child.children.values())
 
-    def _with_bytes(self, parts: dict[str, int]) -> dict[str, int]:
-        """``parts`` with ``"bytes"``: the deep bytes of the structure (:func:`deep_sizeof`).
+    def memory_bytes(self) -> int:
+        """The deep bytes of the structure, without counting its parts.
 
-        The settings are shared descriptions, not stored items, and are not counted.
+        What ``size(detail=True, memory=True)["bytes"]`` reports (:func:`deep_sizeof` of the
+        structure; the settings are shared descriptions, not stored items, and are not
+        counted), for a caller that wants the bytes alone, e.g. after every episode.
+
+        Returns
+        -------
+        int
+
+        Examples
+        --------
+        >>> from fest.structures.est import ExtendedSequenceTree
+        >>> est = ExtendedSequenceTree(Settings())
+        >>> est.add_history(History([(0,), (1,)], [2], [1.0]))
+        >>> est.memory_bytes() == est.size(detail=True, memory=True)["bytes"]
+        True
         """
-        return {**parts, "bytes": deep_sizeof(self, skip=(Settings,))}
+        return deep_sizeof(self, skip=(Settings,))
+
+    def _with_bytes(self, parts: dict[str, int]) -> dict[str, int]:
+        """``parts`` with ``"bytes"``: :meth:`memory_bytes`."""
+        return {**parts, "bytes": self.memory_bytes()}
 
 
-def deep_sizeof(obj: object, skip: tuple[type, ...] = ()) -> int:
+def deep_sizeof(obj: object, skip: tuple[type, ...] = (),
+                by_type: dict[str, list[int]] | None = None) -> int:
     """Bytes of ``obj`` and of everything it references, each object counted once.
 
     Follows containers (dict keys and values, list, tuple, set, frozenset), instance
     ``__dict__`` and ``__slots__``. Classes, modules, functions and instances of ``skip``
     (shared descriptions such as Settings or Variables) are not counted.
+
+    Parameters
+    ----------
+    obj : object
+    skip : tuple of type
+        Types whose instances (and what only they reference) are not counted.
+    by_type : dict, optional
+        Receives, per type name, ``[objects, bytes, items]`` of what was counted (added to
+        what it holds already; items: the entries of dicts, lists, tuples and sets): where
+        the bytes go.
+
+    Returns
+    -------
+    int
 
     Examples
     --------
@@ -179,24 +212,60 @@ def deep_sizeof(obj: object, skip: tuple[type, ...] = ()) -> int:
     True
     """
     ignored = (type, type(sys), type(deep_sizeof), type(len), *skip)
+    # what to follow in an object, found once per type: a walk meets ~10^5 objects of a
+    # dozen types, and the class attributes are the same for all of one type
+    plans: dict[type, tuple[bool, tuple[Any, ...]] | None] = {}
     seen: set[int] = set()
     stack = [obj]
     total = 0
     while stack:
         o = stack.pop()
-        if id(o) in seen or isinstance(o, ignored):
+        if id(o) in seen:
+            continue
+        kind = type(o)
+        if kind not in plans:
+            plans[kind] = None if issubclass(kind, ignored) else (
+                hasattr(o, "__dict__"), _slots(kind))
+        plan = plans[kind]
+        if plan is None:
             continue
         seen.add(id(o))
-        total += sys.getsizeof(o)
+        size = sys.getsizeof(o)
+        total += size
+        if by_type is not None:
+            row = by_type.setdefault(kind.__name__, [0, 0, 0])
+            row[0] += 1
+            row[1] += size
+            if isinstance(o, (dict, list, tuple, set, frozenset)):
+                row[2] += len(o)
         if isinstance(o, dict):
             stack.extend(o.keys())
             stack.extend(o.values())
         elif isinstance(o, (list, tuple, set, frozenset)):
             stack.extend(o)
-        if hasattr(o, "__dict__"):
+        has_dict, slots = plan
+        if has_dict:
             stack.append(vars(o))
-        for klass in type(o).__mro__:
-            for slot in getattr(klass, "__slots__", ()):
-                if hasattr(o, slot):
-                    stack.append(getattr(o, slot))
+        for slot in slots:
+            try:
+                stack.append(slot.__get__(o, kind))
+            except AttributeError:  # a slot never set
+                pass
     return total
+
+
+
+def _slots(kind: type) -> tuple[Any, ...]:
+    """The slot descriptors of ``kind`` and of its bases.
+
+    Each is read through its own descriptor, not ``getattr``: a subclass may shadow a slot
+    by a computed attribute (a lazily decayed psi), whose every read makes a new object that
+    the structure does not hold.
+    """
+    return tuple(klass.__dict__[name] for klass in kind.__mro__
+                 for name in _names(getattr(klass, "__slots__", ()))
+                 if name not in ("__dict__", "__weakref__"))
+
+
+def _names(slots: str | Iterable[str]) -> tuple[str, ...]:
+    return (slots,) if isinstance(slots, str) else tuple(slots)
