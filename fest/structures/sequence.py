@@ -254,7 +254,6 @@ def deep_sizeof(obj: object, skip: tuple[type, ...] = (),
     return total
 
 
-
 def _slots(kind: type) -> tuple[Any, ...]:
     """The slot descriptors of ``kind`` and of its bases.
 
