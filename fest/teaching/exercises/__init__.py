@@ -35,10 +35,12 @@ from fest.teaching.exercises.build_your_own_domain import (
     check_parents_fn,
 )
 from fest.teaching.exercises.decision_trees_and_difference_graphs import (
+    check_add_history_fn,
     check_add_state_diff,
     check_contains_fn,
     check_fest_size_fn,
     check_tree_edges_fn,
+    fest_as_dicts,
 )
 from fest.teaching.exercises.experiments import (
     check_bootstrap_ci,
@@ -87,6 +89,7 @@ __all__ = [
     "NotYet",
     "SequenceStub",
     "Verdict",
+    "check_add_history_fn",
     "check_add_state_diff",
     "check_apply_diff_fn",
     "check_bellman_backup",
@@ -123,4 +126,5 @@ __all__ = [
     "check_tree_edges_fn",
     "check_variable_order_fn",
     "check_window_means",
+    "fest_as_dicts",
 ]

@@ -1,14 +1,19 @@
 """Exercise checks of notebook 06 (decision trees and difference graphs): decision-tree edges,
-Factored-EST sizes, adding a difference set to a graph and finding one in it.
+Factored-EST sizes, adding a difference set to a graph, finding one in it, and adding a whole
+history (Alg. 12) to a Factored-EST written as dicts (:func:`fest_as_dicts`).
 """
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
 from fest.checks import check_int
+from fest.domains.taxi import TaxiEnv
+from fest.errors import InvalidSettingsError
 from fest.settings import Settings
 from fest.structures.diff_graph import EMPTY, DifferenceGraph
 from fest.structures.est import ExtendedSequenceTree
@@ -16,6 +21,7 @@ from fest.structures.factored_est import FactoredEST
 from fest.structures.history import History, history_diff
 from fest.structures.initial_tree import InitialStateTree
 from fest.teaching.exercises.base import (
+    AnyOf,
     Case,
     Verdict,
     check_function,
@@ -24,10 +30,12 @@ from fest.teaching.exercises.base import (
 )
 
 __all__ = [
+    "check_add_history_fn",
     "check_add_state_diff",
     "check_contains_fn",
     "check_fest_size_fn",
     "check_tree_edges_fn",
+    "fest_as_dicts",
 ]
 
 Label = tuple[int, ...]
@@ -351,3 +359,252 @@ def _read_bool(out: object, case: Case) -> bool:
     if not isinstance(out, (bool, np.bool_)):
         raise ValueError(f"expected True or False, got {out!r}")
     return bool(out)
+
+
+def fest_as_dicts(structure: FactoredEST) -> dict:
+    """A Factored-EST (mode "thesis", initial states in decision trees) as the dicts of
+    notebook 06's Exercise 5.
+
+    The root is ``{"children": {action: node}}``. A child of the root is ``{"psi": psi,
+    "tree": {initial state: [R, xi]}, "children": {...}}``: its decision tree read as the
+    leaf of each state. Every deeper node is ``{"psi": psi, "graph": {label: set of
+    labels}, "entries": {label: {link: [R, xi]}}, "children": {...}}``: its difference
+    graph as in Exercise 3, and the entries ``(l, R, xi)`` of each graph node, the link
+    ``l`` written as the initial state whose leaf it is.
+
+    Raises
+    ------
+    InvalidSettingsError
+        If ``structure`` is not a FactoredEST with decision trees in mode "thesis".
+
+    Examples
+    --------
+    >>> f = FactoredEST(Settings(gamma=0.5))
+    >>> f.add_history(History([(0, 0), (1, 0), (1, 1)], [2, 0], [0.0, 4.0]))
+    >>> fest_as_dicts(f)["children"][2]["tree"]
+    {(0, 0): [2.0, 1.0]}
+    """
+    if not isinstance(structure, FactoredEST) or structure.mode != "thesis" or \
+            structure.starts != "tree" or structure.decay_mode != "eager":
+        raise InvalidSettingsError(f"expected a FactoredEST (mode 'thesis', decision trees, "
+                                   f"eager decay), got {structure!r}")
+
+    def graph_node(edge: Any) -> dict:
+        g = edge.child.content
+        entries: dict = {}
+        for node, entry in g.entries():
+            entries.setdefault(node.label, {})[entry.link.state] = [entry.R, entry.xi]
+        return {"psi": edge.psi, "graph": {label: node.out for label, node in g.nodes.items()},
+                "entries": entries, "children": children(edge.child)}
+
+    def children(node: Any) -> dict:
+        return {a: graph_node(e) for a, e in sorted(node.children.items())}
+
+    return {"children": {a: {"psi": e.psi,
+                             "tree": {leaf.state: [leaf.R, leaf.xi]
+                                      for leaf in e.child.content.leaves()},
+                             "children": children(e.child)}
+                         for a, e in sorted(structure.root.children.items())}}
+
+
+Canon = tuple
+
+
+def _number(x: object, where: str) -> float:
+    if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{where} holds {x!r}, expected a number")
+    return round(float(x), 9)
+
+
+def _pair(value: object, where: str) -> tuple[float, float]:
+    if not isinstance(value, (list, tuple)) or len(value) != 2:
+        raise ValueError(f"{where} holds {value!r}, expected a pair [R, xi]")
+    return _number(value[0], where), _number(value[1], where)
+
+
+def _state(key: object, where: str) -> tuple[int, ...]:
+    try:
+        return tuple(int(v) for v in key)  # type: ignore[union-attr]
+    except (TypeError, ValueError):
+        raise ValueError(f"{where} has the key {key!r}, expected a tuple of ints") from None
+
+
+def _canon_node(node: object, depth: int, where: str) -> Canon:
+    """A node of the dicts as nested sorted tuples with rounded numbers (ValueError when a
+    part is missing or of the wrong kind)."""
+    keys = ("psi", "tree", "children") if depth == 1 else \
+        ("psi", "graph", "entries", "children")
+    if not isinstance(node, dict) or set(node) != set(keys):
+        raise ValueError(f"{where} is not a dict with the keys {', '.join(keys)}")
+    psi = _number(node["psi"], f"{where}'s psi")
+    if depth == 1:
+        if not isinstance(node["tree"], dict):
+            raise ValueError(f"{where}'s tree is not a dict")
+        content: Canon = tuple(sorted(
+            (_state(s, f"{where}'s tree"), _pair(v, f"{where}'s tree"))
+            for s, v in node["tree"].items()))
+    else:
+        graph, entries = node["graph"], node["entries"]
+        if not isinstance(graph, dict) or not isinstance(entries, dict) or \
+                not all(isinstance(v, dict) for v in entries.values()):
+            raise ValueError(f"{where}'s graph and entries must be dicts (entries: label -> "
+                             "dict of links)")
+        try:
+            links = tuple(sorted((_state(k, "a graph"), tuple(sorted(_state(x, "a graph")
+                                                                      for x in v)))
+                                 for k, v in graph.items()))
+        except TypeError:
+            raise ValueError(f"{where}'s graph must map each label to a set of labels") \
+                from None
+        held = tuple(sorted((_state(label, "the entries"), _state(link, "the entries"),
+                             _pair(v, "an entry"))
+                            for label, d in entries.items() for link, v in d.items()))
+        content = (links, held)
+    kids = node["children"]
+    if not isinstance(kids, dict):
+        raise ValueError(f"{where}'s children is not a dict")
+    return psi, content, tuple(sorted(
+        (int(a), _canon_node(c, depth + 1, f"the node below action {a}"))
+        for a, c in kids.items()))
+
+
+def _read_est(out: object, case: Case) -> Canon:
+    if not isinstance(out, dict) or set(out) != {"children"} or \
+            not isinstance(out["children"], dict):
+        raise ValueError("expected the structure, a dict {'children': {action: node}}")
+    return tuple(sorted((int(a), _canon_node(c, 1, f"the root's child for action {a}"))
+                        for a, c in out["children"].items()))
+
+
+def _slip(est: dict, history: History, gamma: float, alpha: float, slip: str) -> dict:
+    """``est`` after adding ``history`` with one usual ``slip`` of Alg. 12's graph part
+    (lines 23-38), the part Exercise 5 asks for; the decision-tree part is done right."""
+    S, A = history.states, history.actions
+    est = copy.deepcopy(est)
+    R = list(history.returns(gamma))
+
+    def visit(store: dict, key: tuple, value: float) -> None:
+        if key in store and slip != "overwrite":
+            old, xi = store[key]
+            store[key] = [old + alpha * (value - old), xi + 1.0]
+        else:
+            store[key] = [value, 1.0]
+
+    node = est["children"].setdefault(A[0], {"psi": 0.0, "tree": {}, "children": {}})
+    node["psi"] += 1.0
+    visit(node["tree"], S[0], R[0])
+    tree = node
+    for i in range(1, len(A)):
+        a, b = (S[i], S[i + 1]) if slip == "next diff" else (S[i - 1], S[i])
+        diff = [(j, v) for j, (u, v) in enumerate(zip(a, b, strict=True)) if u != v]
+        parent = tree if slip == "flat" else node
+        child = parent["children"].get(A[i])
+        if child is None:
+            child = parent["children"][A[i]] = {"psi": 1.0, "graph": {}, "entries": {},
+                                                "children": {}}
+        elif slip == "psi one":
+            child["psi"] = 1.0
+        elif slip != "psi":
+            child["psi"] += 1.0
+        node = child
+        graph = node["graph"]
+        for k, pair in enumerate(diff or [()]):
+            graph.setdefault(pair, set())
+            if k + 1 < len(diff) and slip == "reverse":
+                graph.setdefault(diff[k + 1], set()).add(pair)
+            elif k + 1 < len(diff):
+                graph[pair].add(diff[k + 1])
+        last = (diff[0] if slip == "first node" else diff[-1]) if diff else ()
+        visit(node["entries"].setdefault(last, {}), S[0], R[i - 1] if slip == "R" else R[i])
+    return est
+
+
+_HISTORY_HINTS = {
+    "next diff": "the graph on the edge of a_i holds diff(i), the change into s_i (the "
+                 "state where a_i is taken), not the change a_i makes",
+    "overwrite": "a history stored before (same graph, same link) is visited, not replaced: "
+                 "xi + 1 and R <- R + alpha (R[i] - R) (lines 27-28)",
+    "psi": "an edge that exists already is used once more: increment its psi (line 25)",
+    "flat": "each graph hangs below the previous step's node: move to the child you used "
+            "(line 37)",
+    "first node": "the entry goes in the node of the last pair of diff(i) (Alg. 9 line 18)",
+    "reverse": "the links of a difference set point from a pair to the pair after it",
+    "R": "the entry of step i holds R[i], the return from s_i",
+}
+
+
+#: A slip made in more than one way: psi left as it was, or set to 1 again
+_SLIP_FORMS = {"psi": ("psi", "psi one")}
+
+
+def _random_taxi_history(rng: np.random.Generator) -> History:
+    """A random walk in taxi with a step cost, so that returns differ."""
+    env = TaxiEnv(start=(int(rng.integers(1, 6)), int(rng.integers(1, 6))), passenger="B",
+                  destination="G", step_reward=-1)
+    s, _ = env.reset(seed=0)
+    states, actions, rewards = [s], [], []
+    for _ in range(int(rng.integers(1, 7))):
+        a = int(rng.integers(len(env.actions)))
+        s, r, done, *_ = env.step(a)
+        states.append(s)
+        actions.append(a)
+        rewards.append(float(r))
+        if done:
+            break
+    return History(states, actions, rewards)
+
+
+def check_add_history_fn(add_history: Callable[[dict, History, float, float], object],
+                         n_cases: int = 20, seed: int = 0) -> Verdict:
+    """Exercise: complete ``add_history(est, history, gamma, alpha)``, FACTORED-EST-ADD-HISTORY
+    (Alg. 12) on the dicts of :func:`fest_as_dicts`.
+
+    The first action's node holds the initial state in its tree; every later action ``a_i``
+    leads to the node whose graph receives ``diff(i)`` (Exercise 3) with an entry linked to
+    the initial state; an edge, leaf or entry met again is visited (psi or xi + 1, R moved
+    by alpha). The final state has no action and is not stored. The function returns the
+    structure (it may change ``est`` in place: the check passes a copy). The reference adds
+    the same histories to a :class:`~fest.structures.factored_est.FactoredEST` (mode
+    "thesis") and reads it with :func:`fest_as_dicts`, on ``n_cases`` seeded sequences of
+    random histories (some added twice, some sharing a first action) plus taxi walks.
+
+    Raises
+    ------
+    InvalidSettingsError
+        If ``n_cases`` is not an integer >= 1.
+    """
+    n = check_int("n_cases", n_cases, minimum=1)
+    rng = np.random.default_rng(seed)
+    sequences = []
+    for i in range(n):
+        pool = random_histories(rng, int(rng.integers(1, 4)), 2 + i % 3) if i % 2 else \
+            [_random_taxi_history(rng) for _ in range(int(rng.integers(1, 4)))]
+        sequences.append([pool[int(rng.integers(len(pool)))]
+                          for _ in range(int(rng.integers(1, 5)))])
+    sequences.append([History([(0, 1), (1, 1), (1, 1), (0, 0)], [2, 2, 1], [1.0, 0.0, 3.0])] * 2)
+    labels = [f"sequence {i + 1}" for i in range(n)] + ["one history added twice"]
+    cases = []
+    for k, (label, seq) in enumerate(zip(labels, sequences, strict=True)):
+        settings = Settings(alpha=0.5 if k % 2 else 0.1, gamma=0.9 if k % 3 else 0.5)
+        f = FactoredEST(settings)
+        for h in seq[:-1]:
+            f.add_history(h)
+        before = fest_as_dicts(f)
+        f.add_history(seq[-1])
+        args = (copy.deepcopy(before), seq[-1], settings.gamma, settings.alpha)
+        cases.append(Case(
+            f"{label} ({len(seq) - 1} histories stored before, then one of {len(seq[-1])} "
+            f"steps, gamma {settings.gamma}, alpha {settings.alpha})",
+            args, _read_est(fest_as_dicts(f), None),  # type: ignore[arg-type]
+            {hint: AnyOf(_read_est(_slip(before, seq[-1], settings.gamma, settings.alpha,
+                                         slip), None)  # type: ignore[arg-type]
+                         for slip in _SLIP_FORMS.get(key, (key,)))
+             for key, hint in _HISTORY_HINTS.items()}))
+    return check_function(
+        "FACTORED-EST-ADD-HISTORY", add_history, cases,
+        usage="call it as add_history(est, history, gamma, alpha) and return the structure "
+              "(the dicts of fest_as_dicts)",
+        read=_read_est, what="the structure after adding the history",
+        otherwise="none of the usual slips explains it: add a two-step history to an empty "
+                  "structure by hand and compare node by node",
+        passed=f"Alg. 12 on {n + 1} sequences of histories, node by node")

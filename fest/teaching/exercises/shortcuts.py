@@ -55,6 +55,11 @@ REFERENCES: dict[str, tuple[Any, ...]] = {
     "F-EST size": (factored_est.FactoredEST,),
     "ADD-STATE-DIFF": (diff_graph.DifferenceGraph,),
     "containment test": (diff_graph.DifferenceGraph,),
+    "FACTORED-EST-ADD-HISTORY": (
+        factored_est.FactoredEST,
+        diff_graph.DifferenceGraph,
+        initial_tree.InitialStateTree,
+    ),
     "conflation share": (factored_est.conflation_share,),
     "decays until pruned": (initial_tree.InitialStateTree, explanations.decays_to_prune),
     "factored epsilon-greedy": (

@@ -5,6 +5,10 @@ from __future__ import annotations
 
 import pytest
 
+from fest.errors import InvalidSettingsError
+from fest.settings import Settings
+from fest.structures.factored_est import FactoredEST
+from fest.structures.history import History
 from fest.teaching import exercises as ex
 from tests.helpers.exercises import generic, not_yet
 
@@ -126,3 +130,73 @@ def test_containment_check_takes_the_rule_and_names_each_mistake():
         assert not verdict.passed and hint in verdict.hint, (wrong.__name__, verdict)
     for constant in (True, False, None):
         assert not ex.check_contains_fn(lambda g, e, S, c=constant: c).passed
+
+
+def add_history(est, history, gamma, alpha, *, slip=""):
+    """Alg. 12 on the dicts of fest_as_dicts, written from the listing (with one ``slip``)."""
+    S, A, r = history.states, history.actions, history.rewards
+    if not A:
+        return est
+    R = [0.0] * (len(A) + 1)
+    for i in reversed(range(len(A))):
+        R[i] = r[i] + gamma * R[i + 1]
+
+    def visit(store, key, value):
+        if key in store and slip != "overwrite":
+            store[key] = [store[key][0] + alpha * (value - store[key][0]), store[key][1] + 1]
+        else:
+            store[key] = [value, 1.0]
+
+    node = est["children"].setdefault(A[0], {"psi": 0.0, "tree": {}, "children": {}})
+    node["psi"] += 1
+    visit(node["tree"], S[0], R[0])
+    for i in range(1, len(A)):
+        before, after = (S[i], S[i + 1]) if slip == "next" else (S[i - 1], S[i])
+        diff = [(j, v) for j, (u, v) in enumerate(zip(before, after, strict=True)) if u != v]
+        child = node["children"].setdefault(
+            A[i], {"psi": 0.0, "graph": {}, "entries": {}, "children": {}})
+        child["psi"] = 1.0 if slip == "psi" else child["psi"] + 1
+        child["graph"] = add_state_diff(child["graph"], diff)  # it returns a new dict
+        end = diff[0] if slip == "first" and diff else diff[-1] if diff else ()
+        visit(child["entries"].setdefault(end, {}), S[0], R[i])
+        if slip != "flat":
+            node = child
+    return est
+
+
+def test_add_history_right_and_on_the_notebook_histories():
+    assert ex.check_add_history_fn(add_history)
+    f = FactoredEST(Settings(gamma=0.9, alpha=0.1))
+    mine = {"children": {}}
+    for h in [History([(0, 1, 2), (1, 1, 2), (1, 0, 0)], [2, 1], [-1.0, -1.0]),
+              History([(0, 1, 2), (1, 1, 2), (1, 0, 0), (1, 0, 0)], [2, 1, 3], [0.0, 1, 5])]:
+        f.add_history(h)
+        add_history(mine, h, 0.9, 0.1)
+    assert ex.fest_as_dicts(f) == mine
+    # by hand: the second history visits the leaf of (0, 1, 2): R 0.1 + 0.9 * -1 = -1.9, then
+    # moves by alpha 0.1 towards 0 + 0.9 * (1 + 0.9 * 5) = 4.95
+    assert mine["children"][2]["tree"][(0, 1, 2)] == pytest.approx([-1.9 + 0.1 * (4.95 + 1.9), 2])
+
+
+@pytest.mark.parametrize("slip,hint", [
+    ("next", "the change into s_i"),
+    ("overwrite", "visited, not replaced"),
+    ("psi", "increment its psi"),
+    ("flat", "hangs below the previous"),
+    ("first", "last pair"),
+])
+def test_add_history_mistakes(slip, hint):
+    verdict = ex.check_add_history_fn(lambda e, h, g, a: add_history(e, h, g, a, slip=slip))
+    not_yet(verdict, hint)
+    generic(verdict)
+
+
+def test_add_history_degenerate_answers():
+    generic(ex.check_add_history_fn(lambda e, h, g, a: {"children": {}}))
+    assert "expected the structure" in ex.check_add_history_fn(lambda e, h, g, a: None).message
+    assert "keys" in ex.check_add_history_fn(
+        lambda e, h, g, a: {"children": {0: {}}}).message
+    refused = ex.check_add_history_fn(lambda e, h, g, a: FactoredEST(Settings()) and e)
+    assert not refused and "FactoredEST" in refused.message
+    with pytest.raises(InvalidSettingsError):
+        ex.fest_as_dicts(FactoredEST(Settings(), mode="exact"))
