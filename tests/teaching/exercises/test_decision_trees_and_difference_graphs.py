@@ -156,9 +156,9 @@ def add_history(est, history, gamma, alpha, *, slip=""):
         child = node["children"].setdefault(
             A[i], {"psi": 0.0, "graph": {}, "entries": {}, "children": {}})
         child["psi"] = 1.0 if slip == "psi" else child["psi"] + 1
-        child["graph"] = add_state_diff(child["graph"], diff)  # it returns a new dict
+        child["graph"] = add_state_diff(child["graph"], diff, reverse=slip == "reverse")
         end = diff[0] if slip == "first" and diff else diff[-1] if diff else ()
-        visit(child["entries"].setdefault(end, {}), S[0], R[i])
+        visit(child["entries"].setdefault(end, {}), S[0], R[i - 1] if slip == "R" else R[i])
         if slip != "flat":
             node = child
     return est
@@ -184,6 +184,8 @@ def test_add_history_right_and_on_the_notebook_histories():
     ("psi", "increment its psi"),
     ("flat", "hangs below the previous"),
     ("first", "last pair"),
+    ("reverse", "point from a pair"),
+    ("R", "the return from s_i"),
 ])
 def test_add_history_mistakes(slip, hint):
     verdict = ex.check_add_history_fn(lambda e, h, g, a: add_history(e, h, g, a, slip=slip))
