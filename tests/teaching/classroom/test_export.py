@@ -12,7 +12,9 @@ notebooks, so no committed notebook is executed here: nbval executes each once.
 from __future__ import annotations
 
 import csv
+import inspect
 import json
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -28,6 +30,7 @@ from fest.teaching import classroom
 from fest.teaching.classroom import export, gradebook, student_source
 from fest.teaching.classroom.annotate import annotate
 from fest.teaching.classroom.gradebook import check_notebook
+from fest.teaching.exercises.shortcuts import REFERENCES
 from tests.helpers import ROOT
 
 NOTEBOOK_DIR = ROOT / "notebooks"
@@ -92,6 +95,17 @@ def test_student_copy_replaces_each_solution_by_a_stub(path: Path, student_dir: 
         compile(_without_magics(source), f"{path.name}, cell {i}", "exec")  # valid Python
 
 
+#: ``source(x.y)`` in a cell: the library code it prints.
+SOURCE_OF = re.compile(r"\bsource\(\s*([\w.]+)\s*\)")
+#: The library code that answers an exercise: the functions and methods each implement-it
+#: exercise names as its references, and the library's versions of what the other exercises
+#: compute or the implement-it ones build on.
+ANSWERS = {obj.__qualname__ for refs in REFERENCES.values() for obj in refs
+           if not inspect.isclass(obj)} | {
+    "_inplace_sweep", "Forest.regress", "QLearning.update", "choose",
+    "boltzmann_probabilities"}
+
+
 def _library_source_cells(nb: nbformat.NotebookNode) -> list[int]:
     return [i for i, c in enumerate(nb.cells)
             if classroom.LIBRARY_SOURCE_TAG in c.metadata.get("tags", [])]
@@ -108,13 +122,10 @@ def test_library_code_of_an_exercise_comes_after_the_exercises(path: Path,
     assert all(i > max(classroom.exercise_cells(teacher)) for i in shown), shown
     student = nbformat.read(student_dir / path.name, as_version=4)
     assert not _library_source_cells(student)
-    printed = [i for i, c in enumerate(teacher.cells)
-               if c.cell_type == "code" and "print(source(" in c.source]
-    answers = {"_inplace_sweep", "probable_histories", "history_diff", "apply_diff",
-               "variable_order", "choose", "boltzmann_probabilities", "Forest.regress",
-               "QLearning.update"}
-    early = [i for i in printed if i not in shown
-             and any(f"{name})" in teacher.cells[i].source for name in answers)]
+    printed = {i: SOURCE_OF.findall(c.source) for i, c in enumerate(teacher.cells)
+               if c.cell_type == "code" and i not in shown}
+    early = {i: names for i, names in printed.items()
+             if any(n == a or n.endswith(f".{a}") for n in names for a in ANSWERS)}
     assert not early, (path.name, early)
 
 
