@@ -336,7 +336,9 @@ class SMDPQLearning:
     Q : QTable
         ``Q[s][j]``, the value of starting option ``j`` in ``s``.
     decisions : list of int
-        The options chosen in each episode run so far, learning or not.
+        The number of options chosen in each episode run so far, learning or not.
+    last_options : list of str
+        The names of the options chosen in the last episode, in order.
 
     Raises
     ------
@@ -375,6 +377,7 @@ class SMDPQLearning:
         self.structure = None  # no sequence structure: the options are given
         self.Q = QTable(len(options))
         self.decisions: list[int] = []
+        self.last_options: list[str] = []
         self._available: dict[Obs, list[int]] = {}
 
     def available(self, state: Sequence[int]) -> list[int]:
@@ -459,8 +462,9 @@ class SMDPQLearning:
         Returns
         -------
         EpisodeResult
-            ``steps`` counts primitive actions; the structure columns are 0. The options
-            chosen are appended to :attr:`decisions`.
+            ``steps`` counts primitive actions; the structure columns are 0. The number of
+            options chosen is appended to :attr:`decisions`, their names are
+            :attr:`last_options`.
 
         Raises
         ------
@@ -470,7 +474,8 @@ class SMDPQLearning:
         s, _ = self.env.reset(seed=seed)
         s = tuple(s)
         budget = self.settings.max_steps
-        steps, reward, decisions = 0, 0.0, 0
+        steps, reward = 0, 0.0
+        chosen: list[int] = []
         terminated, truncated = bool(self.env.is_terminal(s)), False
         epsilon = self.settings.epsilon if learn else 0.0
         while not terminated:
@@ -483,7 +488,7 @@ class SMDPQLearning:
             row = self.Q[s]
             j = choices[epsilon_greedy(row[choices], epsilon, self.rng)]
             out = self.options[j].execute(self.env, s, self.settings.gamma, budget - steps)
-            decisions += 1
+            chosen.append(j)
             steps += out.steps
             reward += out.undiscounted
             if out.truncated:  # cut off by max_steps: no completed option to learn from
@@ -492,7 +497,8 @@ class SMDPQLearning:
             if learn:
                 self.update(s, j, out.reward, out.steps, out.state, out.terminated)
             s, terminated = out.state, out.terminated
-        self.decisions.append(decisions)
+        self.decisions.append(len(chosen))
+        self.last_options = [self.options[j].name for j in chosen]
         return EpisodeResult(steps=steps, reward=reward,
                              reward_per_step=reward / steps if steps else 0.0, tree_size=0,
                              update_seconds=0.0, active_steps=0, active_seconds=0.0,

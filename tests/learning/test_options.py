@@ -173,7 +173,8 @@ def test_greedy_policy_reaches_the_optimum_on_taxi(seed):
         learner.run_episode(seed=0)
     greedy = learner.run_episode(seed=0, learn=False)
     assert greedy.steps == _optimal_steps(fest.make("taxi-loc")) == 15
-    assert learner.decisions[-1] == 4  # go to B, pickup, go to Y, putdown
+    assert learner.decisions[-1] == 4
+    assert learner.last_options == ["go to B", "pickup", "go to Y", "putdown"]
 
 
 def test_runs_are_reproducible_by_seed():
