@@ -60,6 +60,7 @@ from fest.teaching.exercises.factored_est import (
 from fest.teaching.exercises.hexq import (
     check_first_optimal_episode_fn,
     check_level1_exits,
+    check_smdp_update,
     check_variable_order_fn,
 )
 from fest.teaching.exercises.history_diffing import check_apply_diff_fn, check_history_diff_fn
@@ -122,6 +123,7 @@ __all__ = [
     "check_q_learning_loop",
     "check_q_update",
     "check_regress_one",
+    "check_smdp_update",
     "check_taxi_valid_fn",
     "check_tree_edges_fn",
     "check_variable_order_fn",

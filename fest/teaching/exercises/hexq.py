@@ -1,4 +1,5 @@
-"""Exercise checks of the HEXQ notebook (08): variable order, level-1 exits, learning speed."""
+"""Exercise checks of the HEXQ notebook (08): one SMDP Q-learning update, variable order,
+level-1 exits, learning speed."""
 
 from __future__ import annotations
 
@@ -6,11 +7,85 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from fest.checks import check_int, is_int
+from fest.checks import check_int, check_real, is_int
+from fest.domains.example import ExampleEnv
+from fest.errors import InvalidSettingsError
 from fest.learning.hexq import Transition, change_counts, variable_order
-from fest.teaching.exercises.base import Case, Verdict, check_function
+from fest.learning.options import Option, SMDPQLearning
+from fest.settings import Settings
+from fest.teaching.exercises.base import Case, Verdict, as_float, check_function
 
-__all__ = ["check_first_optimal_episode_fn", "check_level1_exits", "check_variable_order_fn"]
+__all__ = [
+    "check_first_optimal_episode_fn",
+    "check_level1_exits",
+    "check_smdp_update",
+    "check_variable_order_fn",
+]
+
+
+def check_smdp_update(q_so: float, rewards: Sequence[float], next_values: Sequence[float],
+                      alpha: float, gamma: float, answer: object) -> Verdict:
+    """Exercise: one SMDP Q-learning update by hand (the rule of
+    :mod:`fest.learning.options`, Alg. 6 line 11).
+
+    An option started in ``s`` with value ``q_so`` ran ``k = len(rewards)`` primitive steps
+    with those rewards and stopped in a non-terminal ``s'``, where the options that may start
+    have the values ``next_values``. The answer is ``Q(s, o)`` after the update. The
+    reference is :meth:`fest.learning.options.SMDPQLearning.update` on a table holding these
+    values.
+
+    Raises
+    ------
+    InvalidSettingsError
+        If ``rewards`` or ``next_values`` is empty, or ``alpha`` or ``gamma`` is not in [0, 1].
+    """
+    name = "SMDP update"
+    rewards = [float(r) for r in rewards]
+    nxt = [float(v) for v in next_values]
+    if not rewards or not nxt:
+        raise InvalidSettingsError("rewards and next_values must not be empty")
+    alpha, gamma = check_real("alpha", alpha, 0.0, 1.0), check_real("gamma", gamma, 0.0, 1.0)
+    k = len(rewards)
+    # a two-state table: option 0 leads from (0,) to (1,), where the others may start
+    options = [Option("o", {(0,)}, {(0,): 0}, {(1,)})] + [
+        Option(f"next {j}", {(1,)}, {(1,): 0}, set()) for j in range(len(nxt))]
+    learner = SMDPQLearning(ExampleEnv(), options, Settings(alpha=alpha, gamma=gamma))
+    learner.Q[(0,)][0] = q_so
+    learner.Q[(1,)][1:] = nxt
+    r_total = sum(gamma**j * r for j, r in enumerate(rewards))
+    learner.update((0,), 0, r_total, k, (1,), terminated=False)
+    expected = float(learner.Q[(0,)][0])
+    value = as_float(answer)
+    if value is None:
+        return Verdict(name, False, f"expected a number, got {answer!r}")
+    if abs(value - expected) <= 1e-6:
+        return Verdict(name, True, f"Q(s, o) becomes {expected:g}")
+    best = max(nxt)
+
+    def moved(target: float) -> float:
+        return q_so + alpha * (target - q_so)
+
+    mistakes = {
+        "that is the target; move Q(s, o) only a step alpha towards it":
+            r_total + gamma**k * best,
+        "discount the rewards inside the option too: r_1 + gamma r_2 + ... + "
+        "gamma^(k-1) r_k": moved(sum(rewards) + gamma**k * best),
+        "the next state's value is k steps away: discount it by gamma^k, not gamma":
+            moved(r_total + gamma * best),
+        "the next state is reached after all k steps: gamma^k, not gamma^(k-1) or "
+        "gamma^(k+1)": None,
+        "use the max over the options that may start in s', not their mean":
+            moved(r_total + gamma**k * float(np.mean(nxt))),
+    }
+    off_by_one = [moved(r_total + gamma**(k + d) * best) for d in (-1, 1)]
+    hint = "Q(s, o) + alpha * (r_1 + gamma r_2 + ... + gamma^(k-1) r_k + gamma^k max Q(s', .) " \
+           "- Q(s, o))"
+    for text, wrong in mistakes.items():
+        candidates = off_by_one if wrong is None else [wrong]
+        if any(abs(value - w) <= 1e-6 for w in candidates):
+            hint = text
+            break
+    return Verdict(name, False, f"got {value:g}, not the updated Q(s, o)", hint)
 
 
 def _level1_exits(env, variable: int) -> set[tuple[int, str]]:

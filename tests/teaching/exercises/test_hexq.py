@@ -68,3 +68,27 @@ def test_first_optimal_episode_fn():
     not_yet(ex.check_first_optimal_episode_fn(lambda s, o: first_optimal(s, o) or -1),
             "return None")
     generic(ex.check_first_optimal_episode_fn(lambda s, o: 3))
+
+
+# "go to B" with Q 0.5 took 6 steps of reward -1 and stopped where the values are NEXT
+NEXT = [0.2, 0.1, 0.0, 2.0, -1.0]
+R_TOTAL = -(1 - 0.9**6) / (1 - 0.9)           # -1 - 0.9 - ... - 0.9^5
+RIGHT = 0.5 + 0.1 * (R_TOTAL + 0.9**6 * 2.0 - 0.5)
+
+
+def test_smdp_update_right_and_each_mistake():
+    assert ex.check_smdp_update(0.5, [-1.0] * 6, NEXT, 0.1, 0.9, RIGHT)
+    assert ex.check_smdp_update(0.5, [-1.0] * 6, NEXT, 0.1, 0.9, str(RIGHT))
+    for wrong, hint in [
+        (R_TOTAL + 0.9**6 * 2.0, "step alpha"),
+        (0.5 + 0.1 * (-6.0 + 0.9**6 * 2.0 - 0.5), "inside the option"),
+        (0.5 + 0.1 * (R_TOTAL + 0.9 * 2.0 - 0.5), "not gamma"),
+        (0.5 + 0.1 * (R_TOTAL + 0.9**5 * 2.0 - 0.5), "gamma^(k-1)"),
+        (0.5 + 0.1 * (R_TOTAL + 0.9**6 * 0.26 - 0.5), "not their mean"),
+        (42.0, "gamma^k max Q(s', .)"),
+    ]:
+        verdict = ex.check_smdp_update(0.5, [-1.0] * 6, NEXT, 0.1, 0.9, wrong)
+        assert not verdict and hint in verdict.hint, (wrong, verdict)
+        assert f"{RIGHT:g}" not in repr(verdict), verdict
+    assert "expected a number" in ex.check_smdp_update(0.5, [1.0], [0.0], 0.1, 0.9,
+                                                       "x").message
