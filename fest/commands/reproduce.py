@@ -170,8 +170,8 @@ def main(args: argparse.Namespace) -> int:
         raise UsageError(
             f"--notebook writes quick-size results for notebook 09; this run is {size!r}: "
             "add --quick and leave --runs, --episodes and --max-steps out")
-    paths = folders(size)
-    results_dir = args.out or paths["results"]
+    paths = folders(size, results=args.out)
+    results_dir = paths["results"]
     figures_dir = args.figures or paths["figures"]
     try:
         check_separate(size, [results_dir, figures_dir])

@@ -242,8 +242,20 @@ def run_jobs(jobs: Sequence[Job], out: Path, workers: int = 1,
     return table.assign(max_steps=table["reading"].map(caps))
 
 
-def folders(size: str, root: Path = Path(".")) -> dict[str, Path]:
+def folders(size: str, root: Path = Path("."),
+            results: Path | None = None) -> dict[str, Path]:
     """Output locations of a size: ``results``, ``figures`` and the ``claims`` file.
+
+    The claims go with the results: into ``docs/claims.md`` for the full size in its default
+    folder, else into the results folder (also a full run's, given another ``results``).
+
+    Parameters
+    ----------
+    size : str
+    root : Path
+        Base of the default folders.
+    results : Path, optional
+        A results folder other than the default.
 
     Examples
     --------
@@ -251,9 +263,13 @@ def folders(size: str, root: Path = Path(".")) -> dict[str, Path]:
     {'results': 'data/results/quick', 'figures': 'data/figures/quick', 'claims': 'data/results/quick/claims.md'}
     >>> folders("full")["claims"].as_posix()
     'docs/claims.md'
+    >>> folders("full", results=Path("/tmp/mine"))["claims"].as_posix()
+    '/tmp/mine/claims.md'
     """  # noqa: E501
-    results = root / "data" / "results" / size
-    claims = root / "docs" / "claims.md" if size == "full" else results / "claims.md"
+    chosen = results
+    results = root / "data" / "results" / size if chosen is None else Path(chosen)
+    claims = root / "docs" / "claims.md" if size == "full" and chosen is None \
+        else results / "claims.md"
     return {"results": results, "figures": root / "data" / "figures" / size, "claims": claims}
 
 

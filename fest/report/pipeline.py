@@ -150,8 +150,8 @@ def reproduce(plan: Plan, domains: Sequence[str] = CHAPTER4_DOMAINS,
     fest.experiments.reproduction.plan_jobs : the jobs a plan runs.
     """
     size = plan.size
-    paths = folders(size, root)
-    results_dir = results_dir or paths["results"]
+    paths = folders(size, root, results_dir)
+    results_dir = paths["results"]
     figures_dir = figures_dir or paths["figures"]
     check_separate(size, [results_dir, figures_dir, paths["claims"]])
     if solve:

@@ -45,3 +45,18 @@ def test_quick_never_writes_into_full(tmp_path, monkeypatch, capsys) -> None:
     assert R.main(_args("--quick", "--domains", "coffee", "--from-results")) == 0
     assert (full / "sentinel").read_text() == "full results"
     assert not (tmp_path / "docs").exists()
+
+
+@pytest.mark.slow
+def test_given_folders_hold_everything_the_run_writes(tmp_path, monkeypatch, capsys) -> None:
+    repo, elsewhere = tmp_path / "repo", tmp_path / "mine"
+    repo.mkdir()
+    monkeypatch.chdir(repo)
+    monkeypatch.setitem(P.PLANS, "quick", P.Plan(runs=2, episodes=3, max_steps={"literal": 40}))
+    assert R.main(_args("--quick", "--domains", "coffee", "--methods", "q",
+                        "--out", str(elsewhere / "results"),
+                        "--figures", str(elsewhere / "figures"))) == 0
+    assert f"claims -> {elsewhere / 'results' / 'claims.md'}" in capsys.readouterr().out
+    assert not any(repo.rglob("*"))
+    assert (elsewhere / "results" / "claims.md").exists()
+    assert (elsewhere / "figures" / "fig4.03_steps_coffee.png").exists()
