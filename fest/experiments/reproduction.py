@@ -22,6 +22,7 @@ room also run EST and factored-EST with the pruning thresholds scaled
 from __future__ import annotations
 
 import json
+import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -42,6 +43,7 @@ __all__ = [
     "META_FILE",
     "NOTEBOOK_RESULTS",
     "PLANS",
+    "QUICK_REFERENCE",
     "REPRODUCE_DOMAINS",
     "RESULTS_FILE",
     "STRUCTURE_DOMAINS",
@@ -52,8 +54,10 @@ __all__ = [
     "THRESHOLD_READING",
     "Plan",
     "check_separate",
+    "expected_seconds",
     "export_notebook_results",
     "folders",
+    "job_labels",
     "load_reproduction",
     "plan_jobs",
     "run_jobs",
@@ -225,6 +229,62 @@ def plan_jobs(plan: Plan, domains: Iterable[str] = CHAPTER4_DOMAINS,
                      pairing=plan.pairing, measure_bytes=True)
                  for label, s, d, m in runs if keep is None or m in keep]
     return jobs
+
+
+#: The quick plan's experiments where its expectation was measured: wall seconds with this many
+#: workers on a 2-core machine (``make run``, after install). Printed by ``fest reproduce`` when
+#: no earlier run of the same jobs is in the results folder.
+QUICK_REFERENCE = {"seconds": 150.0, "workers": 2}
+
+
+def job_labels(jobs: Iterable[Job]) -> list[str]:
+    """The sorted ``reading/domain/method`` names of ``jobs`` (what ``meta.json`` records)."""
+    return sorted(f"{j.reading}/{j.domain}/{j.method}" for j in jobs)
+
+
+def expected_seconds(plan: Plan, jobs: Sequence[Job], workers: int,
+                     results_dir: Path) -> tuple[float, str] | None:
+    """How long the experiments of ``jobs`` should take, and what the guess rests on.
+
+    The last run of the same jobs in ``results_dir`` (its ``meta.json``), else, for the quick
+    plan's own jobs, :data:`QUICK_REFERENCE`. Either is scaled by the parallel workers of then
+    and now (at most one per job and per core): a rough guide, not a promise.
+
+    Returns
+    -------
+    (float, str) or None
+        Seconds and their source, or None when nothing comparable was measured.
+
+    Examples
+    --------
+    >>> jobs = plan_jobs(PLANS["quick"])
+    >>> seconds, source = expected_seconds(PLANS["quick"], jobs, 1, Path("/nonexistent"))
+    >>> seconds >= QUICK_REFERENCE["seconds"], source.startswith("measured")
+    (True, True)
+    >>> expected_seconds(Plan(runs=1, episodes=2), jobs[:1], 1, Path("/nonexistent")) is None
+    True
+    """
+    labels = job_labels(jobs)
+    cores = os.cpu_count() or 1
+
+    def parallel(n: int) -> int:
+        return max(1, min(n, len(labels), cores))
+
+    meta: dict = {}
+    try:
+        meta = json.loads((Path(results_dir) / META_FILE).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        pass
+    if meta.get("jobs") == labels and meta.get("size") == plan.size and \
+            meta.get("runs") == plan.runs and "experiments_seconds" in meta:
+        then = parallel(int(meta.get("workers", 1)))
+        return (meta["experiments_seconds"] * then / parallel(workers),
+                f"the last run of these jobs in {Path(results_dir).as_posix()}")
+    quick = PLANS["quick"]
+    if plan.size == "quick" and labels == job_labels(plan_jobs(quick)):
+        seconds = QUICK_REFERENCE["seconds"] * parallel(int(QUICK_REFERENCE["workers"]))
+        return seconds / parallel(workers), "measured on a 2-core machine"
+    return None
 
 
 def run_jobs(jobs: Sequence[Job], out: Path, workers: int = 1,

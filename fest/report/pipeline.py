@@ -28,7 +28,9 @@ from fest.experiments.reproduction import (
     STRUCTURE_DOMAINS,
     Plan,
     check_separate,
+    expected_seconds,
     folders,
+    job_labels,
     load_reproduction,
     plan_jobs,
     run_jobs,
@@ -165,6 +167,10 @@ def reproduce(plan: Plan, domains: Sequence[str] = CHAPTER4_DOMAINS,
         if not jobs:
             log("no Chapter 4 domain selected: no learning experiments")
             return evaluate_claims(pd.DataFrame(columns=["reading"]), readings=[])
+        guess = expected_seconds(plan, jobs, workers, results_dir)
+        if guess is not None:
+            log(f"{len(jobs)} jobs; expected experiments wall time about "
+                f"{_duration(guess[0])} ({guess[1]})")
         started = time.perf_counter()
         if size == "quick":  # regenerated every time: the run files are not kept
             with tempfile.TemporaryDirectory(prefix="fest-quick-") as scratch:
@@ -177,7 +183,8 @@ def reproduce(plan: Plan, domains: Sequence[str] = CHAPTER4_DOMAINS,
                 "readings": {r: plan.settings(r).to_dict() for r in readings},
                 "domains": sorted({j.domain for j in jobs}),
                 "methods": sorted({j.method for j in jobs}),
-                "experiments_seconds": round(seconds, 1)}
+                "experiments_seconds": round(seconds, 1), "workers": workers,
+                "jobs": job_labels(jobs)}
         log(f"wrote {save_reproduction(results, results_dir, meta)} ({len(jobs)} jobs, "
             f"experiments wall time {seconds:.1f} s)")
     everything, results = results, results[results["reading"].isin(readings)]
@@ -205,6 +212,15 @@ def reproduce(plan: Plan, domains: Sequence[str] = CHAPTER4_DOMAINS,
     claims.to_csv(results_dir / "claims.csv", index=False)
     log(f"wrote {paths['claims']}")
     return claims
+
+
+def _duration(seconds: float) -> str:
+    """A duration as people say it: "40 s", "3 min", "1.5 h"."""
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
 
 
 def _meta(results_dir: Path) -> dict:

@@ -3,6 +3,8 @@ separation of the sizes' folders."""
 
 from __future__ import annotations
 
+import json
+
 import pytest
 
 from fest.errors import InvalidSettingsError
@@ -32,3 +34,24 @@ def test_check_separate_refuses_crossing_sizes(tmp_path) -> None:
     for size, other in (("quick", "full"), ("full", "quick"), ("custom", "full")):
         with pytest.raises(InvalidSettingsError, match=other):
             P.check_separate(size, [tmp_path / "data" / "results" / other])
+
+
+def test_expected_seconds_come_from_the_last_run_of_the_same_jobs(tmp_path, monkeypatch) -> None:
+    monkeypatch.setattr(P.os, "cpu_count", lambda: 4)
+    plan = P.Plan(runs=2, episodes=3)
+    jobs = P.plan_jobs(plan, ["coffee"], ["working"])
+    assert P.expected_seconds(plan, jobs, 2, tmp_path) is None  # nothing measured yet
+    meta = {"size": "custom", "runs": 2, "experiments_seconds": 120.0, "workers": 1,
+            "jobs": P.job_labels(jobs)}
+    (tmp_path / P.META_FILE).write_text(json.dumps(meta))
+    seconds, source = P.expected_seconds(plan, jobs, 2, tmp_path)
+    assert seconds == 60.0 and str(tmp_path.as_posix()) in source
+    assert P.expected_seconds(plan, jobs, 1, tmp_path)[0] == 120.0
+    # other jobs, or as many runs, measured nothing comparable
+    assert P.expected_seconds(plan, jobs[:1], 2, tmp_path) is None
+    assert P.expected_seconds(P.Plan(runs=3, episodes=3), jobs, 2, tmp_path) is None
+    # the quick plan's own jobs fall back on the reference, scaled by the workers
+    quick = P.PLANS["quick"]
+    alone, _ = P.expected_seconds(quick, P.plan_jobs(quick), 1, tmp_path)
+    pair, source = P.expected_seconds(quick, P.plan_jobs(quick), 2, tmp_path)
+    assert alone == 2 * pair == P.QUICK_REFERENCE["seconds"] * 2 and "measured" in source
