@@ -19,6 +19,8 @@ Choices the thesis leaves open (``docs/ambiguities.md``):
   does.
 - Steps to the goal are drawn on a log scale: early Q-learning episodes are two orders of
   magnitude longer than late ones (the reason the thesis gives for omitting them).
+- Every steps figure draws the optimum of its domain as a labelled horizontal line
+  (:func:`optimal_steps`), which the thesis' figures do not: a curve is read against it.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from __future__ import annotations
 import textwrap
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -34,9 +37,12 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullFormatter
 
+import fest.domains
 from fest.errors import InvalidSettingsError, UnknownNameError
 from fest.experiments.stats import bootstrap_band, episode_matrix, moving_average
 from fest.learning.methods import METHOD_LABELS
+from fest.models import dp
+from fest.models.mdp import MDP
 from fest.settings import READINGS
 
 __all__ = [
@@ -44,11 +50,14 @@ __all__ = [
     "FIGURES",
     "FIGURE_DPI",
     "KEYS",
+    "OPTIMUM_STYLE",
     "STYLES",
     "FigureSpec",
     "draw_figure",
+    "draw_optimum",
     "figures_with_results",
     "method_style",
+    "optimal_steps",
     "plain_log_ticks",
     "write_figures",
 ]
@@ -67,6 +76,71 @@ def method_style(method: str) -> tuple[str, str | tuple, str]:
     """(colour, line style, marker) of ``method`` (:data:`STYLES`; grey crosses for one that
     is not a method of fest)."""
     return STYLES.get(method, ("0.3", "-", "x"))
+
+
+#: Colour and line style of the optimum's horizontal line (:func:`draw_optimum`).
+OPTIMUM_STYLE = ("0.25", ":")
+
+
+@cache
+def optimal_steps(domain: str) -> float:
+    """Expected number of steps from the start to the goal under an optimal policy.
+
+    Value iteration (Alg. 2) on the model of ``domain``, its greedy policy (ties to the lowest
+    action, :func:`fest.models.dp.greedy_policy`), and that policy's expected number of steps
+    to a terminal state: policy evaluation (Eq. 2.1) with a reward of 1 per step and no
+    discount, weighted by the initial distribution. In a deterministic domain (taxi,
+    taxi-loc) it is the shortest path (:func:`fest.models.dp.shortest_steps`); in a
+    stochastic one it is an expectation, above the fewest steps a lucky episode can take.
+
+    Parameters
+    ----------
+    domain : str
+        An enumerable domain of :func:`fest.domains.make` (cached per name).
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    UnknownNameError
+        If ``domain`` is not a domain of fest.
+    StateSpaceTooLargeError
+        If it cannot be enumerated.
+
+    Examples
+    --------
+    >>> optimal_steps("taxi"), optimal_steps("taxi-loc")
+    (18.0, 15.0)
+    >>> round(optimal_steps("room"), 2)
+    15.65
+    """
+    env = fest.domains.make(domain)
+    mdp = env.to_mdp()
+    policy = dp.greedy_policy(mdp, dp.value_iteration(mdp, theta=1e-10).values)
+    counting = MDP(P=mdp.P, R=np.ones_like(mdp.r), gamma=1.0, terminal=mdp.terminal)
+    steps = dp.policy_evaluation(counting, policy)
+    return float(sum(p * steps[env.state_index(obs)] for obs, p in env.initial_distribution()))
+
+
+def draw_optimum(ax: Axes, domain: str) -> float:
+    """Draw :func:`optimal_steps` of ``domain`` on ``ax`` as a labelled horizontal line.
+
+    The label (for the legend) gives the number, "expected" where it is not a whole number
+    of steps. Draw it after the curves, before :func:`plain_log_ticks`.
+
+    Returns
+    -------
+    float
+        The optimum drawn.
+    """
+    value = optimal_steps(domain)
+    exact = float(value).is_integer()
+    label = f"optimal policy: {value:.4g} steps" + ("" if exact else " (expected)")
+    colour, style = OPTIMUM_STYLE
+    ax.axhline(value, color=colour, ls=style, lw=1.4, zorder=1.5, label=label)
+    return value
 
 
 #: Resolution of the PNG files :func:`write_figures` writes.
@@ -162,7 +236,7 @@ def _panel_note(rows: pd.DataFrame, n_runs: int, smooth: int | None) -> str:
 
 def draw_figure(results: pd.DataFrame, number: str, *, readings: Sequence[str] | None = None,
                 smooth: int | None = None, omit_first: bool = False, seed: int = 0,
-                n_boot: int = 2000) -> Figure:
+                n_boot: int = 2000, optimum: bool = True) -> Figure:
     """Draw thesis figure ``number`` (e.g. "4.4") from ``results``: one panel per reading.
 
     Parameters
@@ -184,6 +258,9 @@ def draw_figure(results: pd.DataFrame, number: str, *, readings: Sequence[str] |
         Seed of the bootstrap (each curve gets its own stream from it).
     n_boot : int
         Bootstrap resamples.
+    optimum : bool
+        On a figure of steps (4.3-4.5, 4.21), draw the domain's optimum as a labelled
+        horizontal line (:func:`draw_optimum`).
 
     Returns
     -------
@@ -249,6 +326,8 @@ def draw_figure(results: pd.DataFrame, number: str, *, readings: Sequence[str] |
         if not omit_first:
             ax.axvspan(0.5, 1.5, color="0.88", zorder=0,
                        label="episode 1: run with an empty tree (omitted in the thesis)")
+        if spec.metric == "steps" and optimum:
+            draw_optimum(ax, spec.domain)
         if spec.log:
             plain_log_ticks(ax)
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))

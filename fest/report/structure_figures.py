@@ -3,7 +3,8 @@
 Fig. 4.21 compares Q-learning, EST, factored-EST and HEXQ on taxi-loc. SPITI and TeXDYNA
 (thesis Sec. 2.4.2, 2.4.2.2, Alg. 7) learn the model's structure instead; this figure puts
 all six side by side, one panel per domain, steps per episode on a log scale, each curve the
-mean over runs with a 95% percentile bootstrap band (:func:`fest.experiments.stats.bootstrap_band`).
+mean over runs with a 95% percentile bootstrap band (:func:`fest.experiments.stats.bootstrap_band`),
+and the domain's optimum as a labelled horizontal line (:func:`fest.report.figures.draw_optimum`).
 """
 
 from __future__ import annotations
@@ -14,12 +15,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from fest.errors import InvalidSettingsError
 from fest.experiments.reproduction import STRUCTURE_DOMAINS, STRUCTURE_METHODS
 from fest.experiments.stats import bootstrap_band, episode_matrix, moving_average
 from fest.learning.methods import METHOD_LABELS
-from fest.report.figures import method_style
+from fest.report.figures import draw_optimum, method_style, plain_log_ticks
 
 __all__ = ["COMPARISON_METHODS", "draw_structure_comparison", "write_structure_figures"]
 
@@ -31,7 +33,7 @@ def draw_structure_comparison(results: pd.DataFrame, reading: str = "working",
                               domains: Sequence[str] = STRUCTURE_DOMAINS,
                               methods: Sequence[str] = COMPARISON_METHODS, *,
                               smooth: int | None = None, seed: int = 0,
-                              n_boot: int = 2000) -> Figure:
+                              n_boot: int = 2000, optimum: bool = True) -> Figure:
     """Steps per episode of ``methods`` on ``domains`` under ``reading``, with bands.
 
     Parameters
@@ -46,6 +48,9 @@ def draw_structure_comparison(results: pd.DataFrame, reading: str = "working",
         Trailing moving average over episodes.
     seed, n_boot : int
         The bootstrap's seed (each curve its own stream) and resamples.
+    optimum : bool
+        Draw each domain's optimum (:func:`fest.report.figures.optimal_steps`) as a labelled
+        horizontal line in every panel that has a curve.
 
     Returns
     -------
@@ -76,13 +81,17 @@ def draw_structure_comparison(results: pd.DataFrame, reading: str = "working",
                     label=f"{METHOD_LABELS.get(method, method)} (n = {values.shape[0]})")
             ax.fill_between(episodes, low, high, color=colour, alpha=0.2, linewidth=0)
             drawn += 1
-        ax.set_yscale("log")
+        if ax.lines and optimum:
+            draw_optimum(ax, domain)
+        plain_log_ticks(ax)
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_xlabel("episode")
         ax.set_ylabel("steps to reach the goal (log scale)")
         ax.set_title(f"{domain}, {reading} reading\nmean of n runs, band: 95% percentile "
                      "bootstrap CI of the mean", fontsize=8)
-        if ax.lines:
-            ax.legend(fontsize=8)
+        if ax.lines:  # below the panel: it never covers a curve or the optimum
+            ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16),
+                      frameon=False)
     if not drawn:
         raise InvalidSettingsError(f"no results of {list(methods)} on {list(domains)} under "
                                    f"reading {reading!r}")

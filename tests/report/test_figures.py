@@ -1,5 +1,6 @@
 """The Chapter 4 figures (fest.report.figures): curves are the means over runs, titles say what
-is drawn, every figure meets the legibility rule."""
+is drawn, every figure meets the legibility rule, every steps figure draws the optimum (checked
+against breadth-first search, a hand count and a simulation)."""
 
 from __future__ import annotations
 
@@ -17,6 +18,7 @@ from fest.report.figures import (
     FIGURES,
     draw_figure,
     figures_with_results,
+    optimal_steps,
     write_figures,
 )
 from fest.teaching.legibility import check_legibility
@@ -190,3 +192,85 @@ def test_every_method_has_a_style_of_its_own() -> None:
     markers = [method_style(m)[2] for m in METHODS]
     assert len(set(colours)) == len(colours) and len(set(markers)) == len(markers)
     assert method_style("nosuch") == ("0.3", "-", "x")
+
+
+# --- the optimum on the steps figures -----------------------------------------------------------
+
+
+def breadth_first_steps(env) -> float:
+    """Fewest steps to a terminal state by breadth-first search on the simulator's own moves
+    (``advance``, deterministic in taxi), weighted over the start states."""
+    rng = np.random.default_rng(0)
+    total = 0.0
+    for start, p in env.initial_distribution():
+        seen, frontier, steps = {tuple(start)}, [tuple(start)], 0
+        while not any(env.is_terminal(s) for s in frontier):
+            steps += 1
+            nxt = {tuple(env.advance(s, a, rng)[0]) for s in frontier
+                   for a in range(len(env.actions))}
+            frontier = sorted(nxt - seen)
+            seen |= nxt
+        total += p * steps
+    return total
+
+
+def test_optimal_steps_is_the_shortest_path_where_moves_are_deterministic() -> None:
+    import fest
+    for domain in ("taxi", "taxi-loc"):
+        assert optimal_steps(domain) == breadth_first_steps(fest.make(domain))
+
+
+def test_optimal_steps_of_the_coffee_robot_by_hand() -> None:
+    # dry start: Move, BuyCoffee, Move, then DeliverCoffee until it succeeds (p = 0.8):
+    # 3 + 1 / 0.8 steps. Rainy start: the umbrella plan and the wet plan tie at gamma 0.9
+    # (docs/ambiguities.md#coffee); ties go to the lowest action, Move, the wet plan,
+    # which takes as many steps as the dry start.
+    assert optimal_steps("coffee") == pytest.approx(0.5 * 4.25 + 0.5 * 4.25, abs=1e-9)
+
+
+def test_optimal_steps_of_the_room_matches_a_simulation() -> None:
+    """Episodes of the optimal policy on the simulator: their mean number of steps is within
+    four standard errors of the expectation (a slip makes room stochastic)."""
+    import fest
+    from fest.models import dp
+    env = fest.make("room")
+    mdp = env.to_mdp()
+    policy = dp.greedy_policy(mdp, dp.value_iteration(mdp, theta=1e-10).values)
+    rng = np.random.default_rng(5)
+    counts = []
+    for _ in range(3000):
+        state, _ = env.reset(seed=int(rng.integers(2**31)))
+        steps, done = 0, False
+        while not done:
+            state, _, terminated, truncated, _ = env.step(int(policy[env.state_index(state)]))
+            steps, done = steps + 1, terminated or truncated
+        counts.append(steps)
+    counts = np.asarray(counts, dtype=float)
+    assert abs(counts.mean() - optimal_steps("room")) < 4 * counts.std() / np.sqrt(len(counts))
+    assert optimal_steps("room") > dp.shortest_steps(env)  # a lucky slip is shorter
+
+
+def optimum_lines(ax) -> list:
+    return [line for line in ax.get_lines() if line.get_label().startswith("optimal policy")]
+
+
+@pytest.mark.parametrize("number", ["4.3", "4.4", "4.5", "4.21"])
+def test_every_steps_figure_draws_the_optimum(number: str) -> None:
+    spec = FIGURES[number]
+    fig = draw_figure(synthetic_results(), number, n_boot=20)
+    for ax in fig.axes:
+        (line,) = optimum_lines(ax)
+        assert set(line.get_ydata()) == {optimal_steps(spec.domain)}
+        assert f"{optimal_steps(spec.domain):.4g} steps" in line.get_label()
+    labels = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert sum(label.startswith("optimal policy") for label in labels) == 1
+    assert ("(expected)" in line.get_label()) == (spec.domain in ("coffee", "room"))
+    assert not any(optimum_lines(ax) for ax in draw_figure(
+        synthetic_results(), number, n_boot=20, optimum=False).axes)
+
+
+def test_no_other_figure_draws_an_optimum() -> None:
+    for number, spec in FIGURES.items():
+        if spec.metric != "steps":
+            fig = draw_figure(synthetic_results(episodes=3), number, n_boot=10)
+            assert not any(optimum_lines(ax) for ax in fig.axes), number

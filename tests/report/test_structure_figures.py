@@ -1,8 +1,8 @@
 """The "measured" section and the figure of the structure learners, on synthetic results.
 
 - ``first_near_optimal`` and ``measured_table`` against values computed by hand.
-- The figure has one panel per domain and one curve per method present; no SPITI or TeXDYNA
-  rows, no file.
+- The figure has one panel per domain and one curve per method present, and the domain's
+  optimum in each panel that has a curve; no SPITI or TeXDYNA rows, no file.
 """
 
 from __future__ import annotations
@@ -12,7 +12,9 @@ import pytest
 
 from fest.errors import InvalidSettingsError
 from fest.report import claims as C
+from fest.report.figures import optimal_steps
 from fest.report.structure_figures import draw_structure_comparison, write_structure_figures
+from fest.teaching.legibility import check_legibility
 from tests.helpers.results import table
 
 
@@ -46,8 +48,16 @@ def test_structure_figure(tmp_path):
     results = table({("taxi-loc", "spiti"): {"steps": 20.0}, ("coffee", "q"): {"steps": 5.0},
                      ("taxi-loc", "hexq"): {"steps": 30.0}}, episodes=5)
     fig = draw_structure_comparison(results, n_boot=50)
-    lines = [len(ax.lines) for ax in fig.axes]
-    assert lines == [1, 0, 2]
+    curves = [[line.get_label() for line in ax.lines] for ax in fig.axes]
+    # coffee: Q-learning and the optimum; taxi: nothing; taxi-loc: HEXQ, SPITI, the optimum
+    assert [len(labels) for labels in curves] == [2, 0, 3]
+    assert curves[0][-1] == f"optimal policy: {optimal_steps('coffee'):.4g} steps (expected)"
+    assert curves[2][-1] == "optimal policy: 15 steps"
+    assert set(fig.axes[2].lines[-1].get_ydata()) == {optimal_steps("taxi-loc")}
+    plain = draw_structure_comparison(results, n_boot=50, optimum=False)
+    assert [len(ax.lines) for ax in plain.axes] == [1, 0, 2]
+    one = draw_structure_comparison(results, domains=("taxi-loc",), n_boot=50)
+    assert check_legibility(one, dpi=100).ok, check_legibility(one, dpi=100)
     assert [p.name for p in write_structure_figures(results, tmp_path, n_boot=50)] == [
         "structure_learners_working.png"]
     assert write_structure_figures(results[results.method != "spiti"], tmp_path) == []
