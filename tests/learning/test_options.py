@@ -165,16 +165,20 @@ def test_one_step_option_is_the_primitive():
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_greedy_policy_reaches_the_optimum_on_taxi(seed):
-    env = fest.make("taxi-loc", step_reward=-1)
+@pytest.mark.parametrize("domain,optimum,route", [
+    ("taxi-loc", 15, ["go to B", "pickup", "go to Y", "putdown"]),
+    ("taxi", 18, ["go to G", "pickup", "go to R", "putdown"]),
+])
+def test_greedy_policy_reaches_the_optimum_on_taxi(seed, domain, optimum, route):
+    env = fest.make(domain, step_reward=-1)
     learner = SMDPQLearning(env, landmark_options(env), Settings(alpha=0.5, gamma=0.9,
                                                                  epsilon=0.1), rng=seed)
     for _ in range(40):
         learner.run_episode(seed=0)
     greedy = learner.run_episode(seed=0, learn=False)
-    assert greedy.steps == _optimal_steps(fest.make("taxi-loc")) == 15
+    assert greedy.steps == _optimal_steps(fest.make(domain)) == optimum
     assert learner.decisions[-1] == 4
-    assert learner.last_options == ["go to B", "pickup", "go to Y", "putdown"]
+    assert learner.last_options == route
 
 
 def test_runs_are_reproducible_by_seed():
