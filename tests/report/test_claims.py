@@ -368,3 +368,20 @@ def test_the_claims_picture_is_a_legible_grid_of_verdicts() -> None:
     assert colours[1:3] == [VERDICT_COLOURS["holds"], VERDICT_COLOURS["does not hold"]]
     with pytest.raises(InvalidSettingsError, match="no claims under reading 'nosuch'"):
         draw_claims(claims, "nosuch")
+
+
+def test_a_why_names_only_the_domains_of_its_claim() -> None:
+    """Truncated taxi runs and taxi's bytes do not explain a claim about coffee."""
+    units = table({(d, m): {"tree_size": 300.0 if m == "est" else 200.0}
+                   for d in ("coffee", "taxi", "room") for m in ("est", "fest")})
+    measured = units.assign(
+        tree_bytes=np.where(units["method"] == "est", 100.0, 300.0) * units["tree_size"],
+        truncated=units["domain"] == "taxi")
+    claims = C.evaluate_claims(measured, [c for c in C.CLAIMS if c.id in (
+        "coffee-fest-smaller-bytes", "fest-less-memory-bytes")]).set_index("claim")
+    coffee = claims.loc["coffee-fest-smaller-bytes"]
+    assert coffee["verdict"] == "does not hold"
+    assert "coffee factored-EST 300" in coffee["why"]
+    assert "taxi" not in coffee["why"] and "room" not in coffee["why"]
+    every = claims.loc["fest-less-memory-bytes", "why"]
+    assert "taxi EST" in every and "room factored-EST 300" in every

@@ -13,6 +13,7 @@ shown next to the new verdict. docs/ambiguities.md#claims lists every rule and w
 
 from __future__ import annotations
 
+import functools
 import zlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -26,6 +27,7 @@ from fest.experiments.reproduction import (
 )
 from fest.report.claims import rules
 from fest.report.claims.explanations import (
+    named_domains,
     why_bytes,
     why_coffee_q_slow,
     why_coffee_tie,
@@ -96,8 +98,9 @@ def _memory(claim: Claim, build: Callable[..., tuple[str, Evaluate]], *args: obj
             **options: object) -> Claim:
     """The twin of a memory claim measured in real bytes (``tree_bytes``)."""
     rule, evaluate = build(*args, **options)
+    why = functools.partial(why_bytes, domains=named_domains(rule))
     return Claim(f"{claim.id}-bytes", claim.figures, claim.thesis, rule, evaluate,
-                 why=why_bytes, figure=claim.figure)
+                 why=why, figure=claim.figure)
 
 
 _STEPS_CASES = [(d, "q", m) for d in SIZE_DOMAINS for m in ("est", "fest")]
@@ -341,7 +344,7 @@ def evaluate_claims(results: pd.DataFrame, claims: Sequence[Claim] = CLAIMS,
                 row.update(previous_rule=claim.previous[0], previous_measured=old.measured,
                            previous_verdict=old.verdict)
             if found.verdict != "holds":
-                reasons = [why_truncated(results, reading, found.measured),
+                reasons = [why_truncated(results, reading, f"{claim.rule} {found.measured}"),
                            claim.why(results, reading, seed) if claim.why else ""]
                 row["why"] = " ".join(r.strip() for r in reasons if r.strip())
             rows.append(row)

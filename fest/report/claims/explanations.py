@@ -9,6 +9,7 @@ reproduction's own runs (the same seeds), never typed in.
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -41,11 +42,29 @@ from fest.report.claims.rules.size import first_drop
 from fest.report.claims.rules.thresholds import drop_profile
 from fest.settings import READINGS, Settings
 
-__all__ = ["PlanValue", "coffee_plans", "decays_to_prune", "greedy_optimal_runs", "why_bytes",
-           "why_coffee_q_slow", "why_coffee_tie", "why_first_tree_episode", "why_flat",
-           "why_hexq", "why_lock_in", "why_prunes_later", "why_pruning", "why_q_greedy",
-           "why_stability", "why_threshold_shape", "why_thresholds_not_swept", "why_truncated",
-           "why_update_time", "why_variables"]
+__all__ = [
+    "PlanValue",
+    "coffee_plans",
+    "decays_to_prune",
+    "greedy_optimal_runs",
+    "named_domains",
+    "why_bytes",
+    "why_coffee_q_slow",
+    "why_coffee_tie",
+    "why_first_tree_episode",
+    "why_flat",
+    "why_hexq",
+    "why_lock_in",
+    "why_prunes_later",
+    "why_pruning",
+    "why_q_greedy",
+    "why_stability",
+    "why_threshold_shape",
+    "why_thresholds_not_swept",
+    "why_truncated",
+    "why_update_time",
+    "why_variables",
+]
 
 
 @dataclass(frozen=True)
@@ -238,12 +257,25 @@ def why_variables(results: pd.DataFrame, reading: str, seed: int, metric: str = 
             "tree of initial states is extra.")
 
 
-def why_bytes(results: pd.DataFrame, reading: str, seed: int) -> str:
-    """Bytes per unit of each structure, next to the units ratio."""
+def named_domains(text: str) -> list[str]:
+    """The domains ``text`` names as words, in a fixed order ("taxi" is not in "taxi-loc").
+
+    Examples
+    --------
+    >>> named_domains("taxi-loc EST and coffee"), named_domains("taxi: 3 runs")
+    (['taxi-loc', 'coffee'], ['taxi'])
+    """
+    return [d for d in ("taxi-loc", "coffee", "room", "taxi")
+            if re.search(rf"(?<![\w-]){re.escape(d)}(?![\w-])", text)]
+
+
+def why_bytes(results: pd.DataFrame, reading: str, seed: int,
+              domains: Sequence[str] = TREE_DOMAINS) -> str:
+    """Bytes per unit of each structure on ``domains``, next to the units ratio."""
     if "tree_bytes" not in results.columns:
         return ""
     parts = []
-    for domain in TREE_DOMAINS:
+    for domain in [d for d in TREE_DOMAINS if d in domains]:
         for method in ("est", "fest"):
             size = per_run_mean(results, reading, domain, method, "tree_size")
             nbytes = per_run_mean(results, reading, domain, method, "tree_bytes")
@@ -456,12 +488,12 @@ def why_hexq(results: pd.DataFrame, reading: str, seed: int) -> str:
 
 def why_truncated(results: pd.DataFrame, reading: str, measured: str = "") -> str:
     """Runs of the reading that never finish an episode (their tree stays empty), for the
-    domains that ``measured`` names (every domain when it names none)."""
+    domains that ``measured`` names (the claim's rule and findings; every domain when it
+    names none)."""
     rows = results[results["reading"] == reading]
     if not len(rows) or "truncated" not in rows.columns:
         return ""
-    named = [d for d in ("taxi-loc", "coffee", "room", "taxi")
-             if re.search(rf"(?<![\w-]){re.escape(d)}(?![\w-])", measured)]
+    named = named_domains(measured)
     cap = int(rows["max_steps"].iloc[0]) if "max_steps" in rows.columns else None
     parts = []
     for domain in named or sorted(rows["domain"].unique()):
