@@ -18,6 +18,7 @@ CHECKS = {
     "iterative policy evaluation": ex.check_iterative_evaluation_fn,
     "Q-learning loop": ex.check_q_learning_loop,
     "probable histories": ex.check_probable_histories_fn,
+    "ADD-HISTORY": ex.check_add_history_fn,
     "history diff": ex.check_history_diff_fn,
     "replay": ex.check_apply_diff_fn,
     "tree edges": ex.check_tree_edges_fn,

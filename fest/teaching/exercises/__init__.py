@@ -46,6 +46,7 @@ from fest.teaching.exercises.experiments import (
     check_window_means,
 )
 from fest.teaching.exercises.extended_sequence_trees import (
+    check_add_history_fn,
     check_est_stored_return,
     check_probable_histories_fn,
 )
@@ -87,6 +88,7 @@ __all__ = [
     "NotYet",
     "SequenceStub",
     "Verdict",
+    "check_add_history_fn",
     "check_add_state_diff",
     "check_apply_diff_fn",
     "check_bellman_backup",

@@ -1,5 +1,5 @@
-"""Exercise checks of notebook 04 (Extended Sequence Trees): probable histories and the returns
-an EST stores.
+"""Exercise checks of notebook 04 (Extended Sequence Trees): probable histories, ADD-HISTORY on a
+dict-based EST and the returns an EST stores.
 """
 
 from __future__ import annotations
@@ -9,6 +9,7 @@ from collections.abc import Callable
 import numpy as np
 
 from fest.checks import check_int
+from fest.settings import Settings
 from fest.structures.est import ExtendedSequenceTree
 from fest.structures.history import (
     History,
@@ -22,7 +23,7 @@ from fest.teaching.exercises.base import (
     random_histories,
 )
 
-__all__ = ["check_est_stored_return", "check_probable_histories_fn"]
+__all__ = ["check_add_history_fn", "check_est_stored_return", "check_probable_histories_fn"]
 
 Paths = dict[tuple[int, ...], tuple[int, ...]]
 
@@ -147,3 +148,139 @@ def check_probable_histories_fn(probable: Callable[[History, float], object],
         otherwise="none of the usual slips explains it: work out the best paths of a "
                   "three-step history by hand and compare",
         passed=f"every state's best path matches Alg. 11 on {n + 3} histories")
+
+
+#: A dict-based EST as the ADD-HISTORY exercise builds it: a node is
+#: ``{"edges": {action: {"psi": psi, "node": child}}, "cont": {state: {"xi": xi, "R": R}}}``.
+DictNode = dict[str, dict]
+Stored = dict[tuple[int, ...], tuple[float, dict[tuple[int, ...], tuple[float, float]]]]
+
+
+def _add_written_out(root: DictNode, history: History, gamma: float, alpha: float, *,
+                     slip: str = "") -> None:
+    """ADD-HISTORY (Sec. 2.3.1) on a dict-based EST, with one of the usual slips when
+    ``slip`` names it."""
+    R = history.returns(1.0 if slip == "undiscounted" else gamma)
+    node = root
+    for i, (s, a) in enumerate(zip(history.states, history.actions, strict=False)):
+        here = root if slip == "from the root" else node
+        edge = here["edges"].get(a)
+        if edge is None:
+            edge = here["edges"][a] = {"psi": 0.0, "node": {"edges": {}, "cont": {}}}
+        if not (slip == "psi once" and edge["psi"] > 0):
+            edge["psi"] += 1.0
+        node = edge["node"]
+        stored = node["cont"].get(s)
+        if stored is None:
+            node["cont"][s] = {"xi": 1.0, "R": R[i]}
+        elif slip == "replace":
+            stored["xi"], stored["R"] = stored["xi"] + 1.0, R[i]
+        elif slip != "first only":
+            stored["xi"] += 1.0
+            stored["R"] += alpha * (R[i] - stored["R"])
+
+
+def _stored(root: object) -> Stored:
+    """The dict-based EST as ``ExtendedSequenceTree.paths()`` gives it, or ValueError."""
+    out: Stored = {}
+
+    def walk(node: object, path: tuple[int, ...]) -> None:
+        if not (isinstance(node, dict) and isinstance(node.get("edges"), dict)
+                and isinstance(node.get("cont"), dict)):
+            raise ValueError('a node must be a dict {"edges": {...}, "cont": {...}}')
+        for a, edge in node["edges"].items():
+            if not (isinstance(edge, dict) and {"psi", "node"} <= set(edge)):
+                raise ValueError('an edge must be a dict {"psi": ..., "node": ...}')
+            child, here = edge["node"], (*path, int(a))
+            walk(child, here)
+            try:
+                cont = {tuple(int(v) for v in s): (float(t["xi"]), float(t["R"]))
+                        for s, t in child["cont"].items()}
+            except (TypeError, KeyError, ValueError):
+                raise ValueError('a continuation must map a state to {"xi": ..., "R": ...}'
+                                 ) from None
+            out[here] = (float(edge["psi"]), cont)
+
+    walk(root, ())
+    return out
+
+
+def _close(got: Stored, want: Stored) -> bool:
+    if got.keys() != want.keys():
+        return False
+    for path, (psi, cont) in want.items():
+        psi2, cont2 = got[path]
+        if abs(psi - psi2) > 1e-9 or cont.keys() != cont2.keys():
+            return False
+        if any(abs(a - b) > 1e-9 for s in cont for a, b in zip(cont[s], cont2[s], strict=True)):
+            return False
+    return True
+
+
+def check_add_history_fn(add_history: Callable[[DictNode, History, float, float], object],
+                         n_cases: int = 12, seed: int = 0) -> Verdict:
+    """Exercise: write ``add_history(root, history, gamma, alpha)``, ADD-HISTORY (Sec. 2.3.1,
+    Alg. 5 line 4) on a dict-based EST.
+
+    A node is ``{"edges": {action: {"psi": psi, "node": child}}, "cont": {state: {"xi": xi,
+    "R": R}}}``; the function changes the tree in place. The check adds several seeded random
+    histories (states recur, actions repeat) one after the other to an empty root
+    ``{"edges": {}, "cont": {}}`` and compares every edge's psi and every tuple's xi and R
+    with :class:`fest.structures.est.ExtendedSequenceTree` after the same adds
+    (:meth:`~fest.structures.est.ExtendedSequenceTree.paths`), on ``n_cases`` cases.
+
+    Raises
+    ------
+    InvalidSettingsError
+        If ``n_cases`` is not an integer >= 1.
+    """
+    n = check_int("n_cases", n_cases, minimum=1)
+    rng = np.random.default_rng(seed)
+    cases = []
+    for k in range(n):
+        gamma, alpha = float(rng.choice([0.5, 0.9])), float(rng.choice([0.25, 0.5]))
+        histories = random_histories(rng, int(rng.integers(2, 5)), 1)
+        if k % 2:  # the same history twice: every edge and tuple is met again
+            histories.append(histories[0])
+        tree = ExtendedSequenceTree(Settings(alpha=alpha, gamma=gamma))
+        for h in histories:
+            tree.add_history(h)
+
+        def slipped(slip: str, hs: list[History] = histories, g: float = gamma,
+                    a: float = alpha) -> Stored:
+            root: DictNode = {"edges": {}, "cont": {}}
+            for h in hs:
+                _add_written_out(root, h, g, a, slip=slip)
+            return _stored(root)
+
+        cases.append(Case(
+            f"case {k + 1}, {len(histories)} histories (gamma {gamma:g}, alpha {alpha:g})",
+            (histories, gamma, alpha), tree.paths(), {
+                "R moves by alpha (R_i - R) when the tuple is there; it is not replaced":
+                    slipped("replace"),
+                "a tuple met again gets xi + 1 and its R moves by alpha (R_i - R)":
+                    slipped("first only"),
+                "an existing edge gets psi + 1 each time a history passes it":
+                    slipped("psi once"),
+                "R_i is the discounted return from s_i: r_i + gamma r_(i+1) + ...":
+                    slipped("undiscounted"),
+                "walk down: the edge of a_i leaves the node reached by the actions before "
+                "it, not the root": slipped("from the root"),
+                "the root is still empty: each step of a history adds or passes an edge": {},
+            }))
+
+    def run(histories: list[History], gamma: float, alpha: float) -> DictNode:
+        root: DictNode = {"edges": {}, "cont": {}}
+        for h in histories:
+            add_history(root, h, gamma, alpha)
+        return root
+
+    return check_function(
+        "ADD-HISTORY", run, cases,
+        usage='call it as add_history(root, history, gamma, alpha); it changes root in place',
+        read=lambda out, case: _stored(out), same=_close,
+        what="the EST after these adds (psi, xi and R of every edge and tuple)",
+        otherwise="none of the usual slips explains it: add one two-step history by hand "
+                  "and compare every psi, xi and R",
+        passed=f"psi, xi and R of every edge and tuple match ADD-HISTORY on {n} cases",
+        student=add_history)

@@ -49,6 +49,7 @@ REFERENCES: dict[str, tuple[Any, ...]] = {
     ),
     "Q-learning loop": (qlearning.QLearning,),
     "probable histories": (history.probable_histories, history.probable_paths),
+    "ADD-HISTORY": (est.ExtendedSequenceTree,),
     "history diff": (history.history_diff, history.state_diff),
     "replay": (history.apply_diff,),
     "tree edges": (initial_tree.InitialStateTree,),
