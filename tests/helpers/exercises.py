@@ -28,6 +28,7 @@ CHECKS = {
     "conflation share": ex.check_conflation_share_fn,
     "decays until pruned": ex.check_decays_until_pruned_fn,
     "factored epsilon-greedy": ex.check_factored_epsilon_greedy,
+    "Alg. 13 loop": ex.check_learning_loop_fn,
     "variable order": ex.check_variable_order_fn,
     "first optimal episode": ex.check_first_optimal_episode_fn,
     "EST units": ex.check_est_units_fn,

@@ -51,10 +51,12 @@ from fest.teaching.exercises.extended_sequence_trees import (
     check_probable_histories_fn,
 )
 from fest.teaching.exercises.factored_est import (
+    LearnerParts,
     SequenceStub,
     check_conflation_share_fn,
     check_decays_until_pruned_fn,
     check_factored_epsilon_greedy,
+    check_learning_loop_fn,
 )
 from fest.teaching.exercises.hexq import (
     check_first_optimal_episode_fn,
@@ -85,6 +87,7 @@ from fest.teaching.exercises.value_and_policy_iteration import (
 )
 
 __all__ = [
+    "LearnerParts",
     "NotYet",
     "SequenceStub",
     "Verdict",
@@ -108,6 +111,7 @@ __all__ = [
     "check_greedy_policy_fn",
     "check_history_diff_fn",
     "check_iterative_evaluation_fn",
+    "check_learning_loop_fn",
     "check_level1_exits",
     "check_loglog_slope",
     "check_many_lamps",

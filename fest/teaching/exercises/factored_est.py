@@ -1,21 +1,29 @@
 """Exercise checks of notebook 07 (Factored-EST): the conflation of state paths, decay until
-pruned, factored epsilon-greedy.
+pruned, factored epsilon-greedy, the learning loop of Alg. 13.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 
-from fest.checks import check_int, is_int
-from fest.learning.policies import Choice, factored_epsilon_greedy
-from fest.settings import Settings
+from fest.checks import check_int, check_rng, is_int
+from fest.domains import make
+from fest.learning.agents import SequenceLearner
+from fest.learning.methods import make_structure
+from fest.learning.policies import Choice, choose, factored_epsilon_greedy
+from fest.learning.qlearning import QLearning
+from fest.settings import READINGS, Settings, check_settings
+from fest.structures.est import update_tree
 from fest.structures.factored_est import FactoredEST, conflation_share
 from fest.structures.history import History
 from fest.structures.initial_tree import InitialStateTree
+from fest.structures.sequence import SequenceStructure
 from fest.teaching.exercises.base import (
+    AnyOf,
     Case,
     Verdict,
     as_float,
@@ -24,10 +32,12 @@ from fest.teaching.exercises.base import (
 )
 
 __all__ = [
+    "LearnerParts",
     "SequenceStub",
     "check_conflation_share_fn",
     "check_decays_until_pruned_fn",
     "check_factored_epsilon_greedy",
+    "check_learning_loop_fn",
 ]
 
 
@@ -342,3 +352,196 @@ def check_factored_epsilon_greedy(policy: Callable[..., object], n_cases: int = 
                   "slips explains it: follow each branch (explore, greedy, ties, a_M) by hand "
                   "on one case",
         passed=f"(action, meta) drawn as by Alg. 14 on {n + 2} cases")
+
+
+class LearnerParts:
+    """What the learning loop of Alg. 13 calls besides the structure: Alg. 14, the Q update
+    and Alg. 5, for one learner (Q-learning under ``settings``, its own ``rng``).
+
+    Parameters
+    ----------
+    structure : ExtendedSequenceTree or FactoredEST
+    n_actions : int
+    settings : Settings
+    rng : numpy.random.Generator or int
+
+    Attributes
+    ----------
+    q : fest.learning.qlearning.QLearning
+        The Q table the loop learns.
+    """
+
+    def __init__(self, structure: SequenceStructure, n_actions: int, settings: Settings,
+                 rng: np.random.Generator | int) -> None:
+        self.structure, self.settings = structure, check_settings(settings)
+        self.q = QLearning(check_int("n_actions", n_actions, minimum=1), self.settings)
+        self.rng = check_rng(rng)
+
+    def choose(self, state: tuple[int, ...]) -> tuple[int, bool]:
+        """Factored epsilon-greedy (Alg. 14) at ``state``: ``(action, meta)``, meta True when
+        the meta-action a_M was chosen (the action is then its first action)."""
+        a, meta, _ = choose(state, self.structure, self.q.values(state).tolist(),
+                            self.settings.epsilon, self.rng)
+        return a, meta
+
+    def learn(self, state: tuple[int, ...], action: int, reward: float,
+              next_state: tuple[int, ...], terminated: bool) -> None:
+        """The Q-learning update of one primitive step (Alg. 3)."""
+        self.q.next_action(state, action)
+        self.q.update(state, action, reward, next_state, terminated)
+
+    def update(self, history: History) -> None:
+        """UPDATE-TREE (Alg. 5): add the probable histories of an episode, decay, prune."""
+        update_tree(self.structure, history, self.settings)
+
+
+Episodes = tuple[tuple[tuple[int, ...], int, int], ...]
+
+
+def _loop_written_out(env: Any, structure: SequenceStructure, parts: LearnerParts,
+                      seed: int | None, max_steps: int, slip: str = "") -> tuple[History, int]:
+    """Alg. 13 (SELECT-ACTION in the loop of Alg. 4), with a usual slip when ``slip`` names
+    it."""
+    s, _ = env.reset(seed=seed)
+    states, actions, rewards = [s], [], []
+    cursor, by_tree, terminated = None, 0, False
+    while not terminated and len(actions) < max_steps:
+        a, meta = None, False
+        if cursor is not None:  # lines 2-12: follow the stored sequence
+            a = cursor.next_action(s)
+            if a is None:
+                cursor = None
+        if a is None:  # lines 14-23: factored epsilon-greedy, a_M activates
+            a, meta = parts.choose(s)
+            if meta and not slip.startswith("no cursor"):
+                cursor = structure.activate(s, a)
+        chosen_by_tree = cursor is not None or (meta and slip == "no cursor")
+        if chosen_by_tree and not (meta and slip == "cursor steps"):
+            by_tree += 1
+        s_next, r, terminated, _, _ = env.step(a)
+        if not (chosen_by_tree and slip == "learn untracked"):
+            parts.learn(s, a, r, s_next, terminated)
+        states.append(s_next)
+        actions.append(a)
+        rewards.append(r)
+        s = s_next
+    history = History(states, actions, rewards)
+    if slip != "no update" and (terminated or slip == "update truncated"):
+        parts.update(history)
+    return history, by_tree
+
+
+#: The hidden cases of the loop check: domain, structure, seed, episodes, max_steps (on taxi
+#: some first random walks reach max_steps: truncated episodes, then stored deliveries)
+LOOP_CASES = (("coffee", "est", 1, 6, 100), ("coffee", "fest", 2, 6, 100),
+              ("taxi", "fest", 4, 4, 400), ("taxi", "est", 6, 4, 400))
+
+
+class _NotAnEpisode:
+    """What a loop returned instead of ``(history, by_tree)``."""
+
+    def __init__(self, got: object) -> None:
+        self.got = got
+
+
+def _read_episodes(out: object, case: Case) -> object:
+    if isinstance(out, _NotAnEpisode):
+        raise ValueError(f"expected a pair (History, by_tree), got {out.got!r}"[:160])
+    return out
+
+
+class _Recorded:
+    """An environment that records the actions it is given (the library's loop reports
+    counts, not actions)."""
+
+    def __init__(self, env: Any) -> None:
+        self.env, self.taken = env, []
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.env, name)
+
+    def step(self, action: int) -> tuple:
+        self.taken.append(int(action))
+        return self.env.step(action)
+
+
+def _run_loop(loop: Callable[..., object], domain: str, kind: str, seed: int, episodes: int,
+              max_steps: int) -> Episodes | _NotAnEpisode:
+    """``episodes`` of ``loop(env, structure, parts, seed, max_steps)`` with a fresh learner,
+    as (actions, steps chosen by the structure, structure size after the episode)."""
+    env = make(domain)
+    settings = READINGS["working"]
+    structure = make_structure(kind, settings, env)
+    parts = LearnerParts(structure, len(env.actions), settings, seed)
+    out = []
+    for k in range(episodes):
+        got = loop(env, structure, parts, seed if k == 0 else None, max_steps)
+        parts.q.end_episode()
+        if not (isinstance(got, tuple) and len(got) == 2 and isinstance(got[0], History)
+                and is_int(got[1])):
+            return _NotAnEpisode(got)
+        out.append((tuple(int(a) for a in got[0].actions), int(got[1]), structure.size()))
+    return tuple(out)
+
+
+def _library_loop(domain: str, kind: str, seed: int, episodes: int,
+                  max_steps: int) -> Episodes:
+    """The same episodes run by :meth:`fest.learning.agents.SequenceLearner.run_episode`."""
+    env = _Recorded(make(domain))
+    settings = READINGS["working"].replace(max_steps=max_steps)
+    learner = SequenceLearner(env, settings, rng=seed,
+                              structure=make_structure(kind, settings, env))
+    out = []
+    for k in range(episodes):
+        env.taken = []
+        result = learner.run_episode(seed=seed if k == 0 else None)
+        out.append((tuple(env.taken), result.active_steps, result.tree_size))
+    return tuple(out)
+
+
+def check_learning_loop_fn(episode: Callable[..., object]) -> Verdict:
+    """Exercise: write ``episode(env, structure, parts, seed, max_steps)``, one episode of
+    reinforcement learning with a sequence structure (Alg. 13, in the loop of Alg. 4).
+
+    ``parts`` is a :class:`LearnerParts`: ``parts.choose(s)`` (Alg. 14), ``parts.learn(s, a,
+    r, s_next, terminated)`` (the Q update) and ``parts.update(history)`` (Alg. 5); the
+    structure gives ``structure.activate(s, a)``, a cursor whose ``next_action(s)`` is the
+    next stored action or None. The function returns ``(history, by_tree)``: the episode's
+    :class:`~fest.structures.history.History` and the number of its steps chosen while the
+    structure was active. The check runs a few episodes of fresh learners on coffee, taxi
+    and room, with an EST and a Factored-EST and a ``max_steps`` that truncates some, and
+    compares the actions, ``by_tree`` and the structure's size after each episode with
+    :meth:`fest.learning.agents.SequenceLearner.run_episode` on the same seeds.
+    """
+    cases = []
+    for domain, kind, seed, episodes, max_steps in LOOP_CASES:
+        args = (domain, kind, seed, episodes, max_steps)
+
+        def slipped(slip: str, args: tuple = args) -> Episodes:
+            return _run_loop(lambda *a: _loop_written_out(*a, slip=slip), *args)
+
+        cases.append(Case(
+            f"{domain} with {'an EST' if kind == 'est' else 'a Factored-EST'} "
+            f"({episodes} episodes, max_steps {max_steps})", args, _library_loop(*args), {
+                "after a_M the stored sequence goes on: activate the structure and let the "
+                "cursor choose the next actions (lines 16-19)":
+                    AnyOf((slipped("no cursor"), slipped("no cursor, uncounted"))),
+                "the step of a_M is chosen by the structure too: count it in by_tree":
+                    slipped("cursor steps"),
+                "Q learns on every primitive step, also those the structure chose":
+                    slipped("learn untracked"),
+                "after a terminated episode, update the structure with its history":
+                    slipped("no update"),
+                "a truncated episode (max_steps reached) is not added to the structure":
+                    slipped("update truncated"),
+            }))
+    return check_function(
+        "Alg. 13 loop", lambda *args: _run_loop(episode, *args), cases,
+        usage="call it as episode(env, structure, parts, seed, max_steps) and return "
+              "(history, by_tree)",
+        read=_read_episodes, what="the episodes of the library's learner (actions, "
+        "steps chosen by the structure, structure size)",
+        otherwise="none of the usual slips explains it: print the actions of one short "
+                  "coffee episode and follow Alg. 13 line by line",
+        passed=f"the same episodes as SequenceLearner on {len(LOOP_CASES)} learners",
+        student=episode)

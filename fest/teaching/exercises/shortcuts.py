@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from fest.domains import base
-from fest.learning import hexq, iti, policies, qlearning
+from fest.learning import agents, hexq, iti, policies, qlearning
 from fest.models import dp, factored, mdp, sdp
 from fest.report.claims import explanations
 from fest.report.claims.rules import optimal
@@ -63,6 +63,7 @@ REFERENCES: dict[str, tuple[Any, ...]] = {
         policies.choose,
         policies.epsilon_greedy,
     ),
+    "Alg. 13 loop": (agents.SequenceLearner,),
     "variable order": (hexq.variable_order, hexq.change_counts),
     "first optimal episode": (optimal.first_near_optimal,),
     "EST units": (est.ExtendedSequenceTree,),

@@ -1,5 +1,5 @@
 """The exercise checks of notebook 07 (Factored-EST): factored epsilon-greedy, decay until
-pruned, the conflation share."""
+pruned, the conflation share, the learning loop of Alg. 13."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ from collections import Counter
 
 import pytest
 
+from fest.structures.history import History
 from fest.teaching import exercises as ex
 from tests.helpers.exercises import generic, not_yet
 
@@ -90,3 +91,47 @@ def test_conflation_share_fn_right_and_degenerate():
         return sum(k >= 2 for k in paths.values()) / len(paths)
     not_yet(ex.check_conflation_share_fn(unguarded), "without graph entries has share 0")
     assert "number in [0, 1]" in ex.check_conflation_share_fn(lambda cs: "half").message
+
+
+def episode(env, structure, parts, seed, max_steps, *, slip=""):
+    # Alg. 13 in the loop of Alg. 4, written from the thesis: follow the cursor while it has
+    # an action, else factored epsilon-greedy (a_M activates); Q learns every step; a
+    # terminated episode updates the structure
+    s, _ = env.reset(seed=seed)
+    states, actions, rewards = [s], [], []
+    cursor, by_tree, done = None, 0, False
+    while not done and len(actions) < max_steps:
+        a = cursor.next_action(s) if cursor is not None else None
+        if a is None:
+            cursor = None
+            a, meta = parts.choose(s)
+            if meta and slip != "no cursor":
+                cursor = structure.activate(s, a)
+        if cursor is not None:
+            by_tree += 1
+        s_next, r, done, _, _ = env.step(a)
+        parts.learn(s, a, r, s_next, done)
+        states, actions, rewards = [*states, s_next], [*actions, a], [*rewards, r]
+        s = s_next
+    if done or slip == "update truncated":
+        parts.update(History(states, actions, rewards))
+    return History(states, actions, rewards), by_tree
+
+
+def test_learning_loop_fn():
+    assert ex.check_learning_loop_fn(episode)
+    not_yet(ex.check_learning_loop_fn(lambda *a: episode(*a, slip="no cursor")), "cursor")
+    not_yet(ex.check_learning_loop_fn(lambda *a: episode(*a, slip="update truncated")),
+            "truncated episode")
+    generic(ex.check_learning_loop_fn(lambda *a: (episode(*a)[0], 0)))
+    assert "expected a pair (History, by_tree)" in ex.check_learning_loop_fn(lambda *a: 3).message
+
+
+def test_learning_loop_refuses_the_library():
+    from fest.learning.agents import SequenceLearner
+
+    def shortcut(env, structure, parts, seed, max_steps):
+        learner = SequenceLearner(env, parts.settings, structure=structure)
+        learner.run_episode(seed=seed)
+
+    assert "write it yourself" in ex.check_learning_loop_fn(shortcut).message
