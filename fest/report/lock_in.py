@@ -21,7 +21,7 @@ from fest.errors import InvalidSettingsError, UnknownNameError
 from fest.experiments.stats import episode_matrix
 from fest.report.claims.rules.optimal import first_near_optimal, locked_in
 
-__all__ = ["lock_in_table"]
+__all__ = ["lock_in_runs", "lock_in_table"]
 
 
 def lock_in_table(results: pd.DataFrame, reading: str, domain: str, methods: Sequence[str],
@@ -58,7 +58,9 @@ def lock_in_table(results: pd.DataFrame, reading: str, domain: str, methods: Seq
         - ``share repeating episode 2``: the episodes >= 2 of a run that take exactly as many
           steps as its episode 2 (the first replay of a stored path);
         - ``runs ever shorter than episode 2``: runs with an episode >= 3 shorter than their
-          episode 2.
+          episode 2;
+        - ``share of episodes with a step not chosen by the tree``: the episodes >= 2 in which
+          the structure did not choose every step (the learner's own epsilon-greedy did).
 
     Raises
     ------
@@ -74,7 +76,7 @@ def lock_in_table(results: pd.DataFrame, reading: str, domain: str, methods: Seq
     ...                       "steps": [90, 19, 19, 70, 16, 15],
     ...                       "active_steps": [0, 19, 19, 0, 15, 15]})
     >>> lock_in_table(table, "r", "d", ["est"], 15).loc["est"].round(2).tolist()
-    [2.0, 1.0, 1.0, 0.99, 0.75, 1.0]
+    [2.0, 1.0, 1.0, 0.99, 0.75, 1.0, 0.25]
     """
     if check_real("optimum", optimum, low=0.0) == 0:
         raise InvalidSettingsError(f"optimum must be > 0, got {optimum!r}")
@@ -97,5 +99,51 @@ def lock_in_table(results: pd.DataFrame, reading: str, domain: str, methods: Seq
             "share repeating episode 2": float((later == later[:, :1]).mean()),
             "runs ever shorter than episode 2":
                 int((later[:, 1:] < later[:, :1]).any(axis=1).sum()),
+            "share of episodes with a step not chosen by the tree":
+                float((active[:, 1:] < later).mean()),
         }
     return pd.DataFrame.from_dict(rows, orient="index")
+
+
+def lock_in_runs(results: pd.DataFrame, reading: str, domain: str, method: str,
+                 optimum: float) -> pd.DataFrame:
+    """One row per run of ``method``: how its steps after the first stored path compare with
+    ``optimum`` (the per-run view of :func:`lock_in_table`).
+
+    Parameters
+    ----------
+    results, reading, domain, optimum
+        As in :func:`lock_in_table`.
+    method : str
+
+    Returns
+    -------
+    pandas.DataFrame
+        Indexed by run, with the columns ``episode 2`` (the steps of the first replay),
+        ``median of the last 10`` (steps), ``locked in`` (bool,
+        :func:`fest.report.claims.rules.optimal.locked_in`) and ``first near-optimal episode``
+        (:func:`fest.report.claims.first_near_optimal`, NaN for never).
+
+    Raises
+    ------
+    UnknownNameError, InvalidSettingsError
+        As :func:`lock_in_table`.
+
+    Examples
+    --------
+    >>> table = pd.DataFrame({"reading": "r", "domain": "d", "method": "est",
+    ...                       "run": [0] * 3 + [1] * 3, "episode": [1, 2, 3] * 2,
+    ...                       "steps": [90, 19, 19, 70, 16, 15],
+    ...                       "active_steps": [0, 19, 19, 0, 15, 15]})
+    >>> lock_in_runs(table, "r", "d", "est", 15)["locked in"].tolist()
+    [True, False]
+    """
+    lock_in_table(results, reading, domain, [method], optimum)  # checks the arguments
+    steps = episode_matrix(results, reading, domain, method, "steps")
+    assert steps is not None  # lock_in_table refuses a missing curve
+    return pd.DataFrame({
+        "episode 2": steps[:, 1],
+        "median of the last 10": np.median(steps[:, -10:], axis=1),
+        "locked in": locked_in(steps, optimum),
+        "first near-optimal episode": first_near_optimal(steps, optimum),
+    }).rename_axis("run")

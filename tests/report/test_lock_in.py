@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 
 from fest.errors import InvalidSettingsError, UnknownNameError
-from fest.report.lock_in import lock_in_table
+from fest.report.lock_in import lock_in_runs, lock_in_table
 
 
 def _table():
@@ -25,11 +25,24 @@ def test_lock_in_table_counted_by_hand():
     assert row["share chosen by the tree"] == pytest.approx((19 + 18 + 19 + 15 * 3) / (57 + 46))
     assert row["share repeating episode 2"] == pytest.approx(4 / 6)
     assert row["runs ever shorter than episode 2"] == 1
+    # two episodes >= 2 of six have a step the tree did not choose: 18 of 19, 15 of 16
+    assert row["share of episodes with a step not chosen by the tree"] == pytest.approx(2 / 6)
+
+
+def test_lock_in_runs_counted_by_hand():
+    runs = lock_in_runs(_table(), "r", "d", "est", 15)
+    assert runs["episode 2"].tolist() == [19, 16]
+    assert runs["median of the last 10"].tolist() == [19, 15.5]  # all 4 episodes: (15+16)/2
+    assert runs["locked in"].tolist() == [True, False]
+    assert runs["first near-optimal episode"].isna().tolist() == [True, False]
+    assert runs["first near-optimal episode"][1] == 2  # 16 <= 1.25 x 15
 
 
 def test_lock_in_table_errors():
     with pytest.raises(UnknownNameError, match="r/d/fest"):
         lock_in_table(_table(), "r", "d", ["fest"], 15)
+    with pytest.raises(UnknownNameError, match="r/d/fest"):
+        lock_in_runs(_table(), "r", "d", "fest", 15)
     with pytest.raises(InvalidSettingsError, match="optimum"):
         lock_in_table(_table(), "r", "d", ["est"], 0)
     with pytest.raises(InvalidSettingsError, match="at least 2"):
