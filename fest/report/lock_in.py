@@ -6,7 +6,8 @@ from the next episode on, mostly replays it: while a stored sequence is followed
 epsilon-greedy (Alg. 14) is not consulted, so a path stored from the first delivery can be
 replayed for the rest of a run even when it is longer than the optimum. :func:`lock_in_table`
 measures that on a results table (:func:`fest.experiments.runs.run`, the committed
-``results/full/results.csv.gz``) against the optimal number of steps of the domain.
+``results/full/results.csv.gz``) against the optimal number of steps of the domain
+(:func:`fest.report.figures.optimal_steps`).
 """
 
 from __future__ import annotations
@@ -41,7 +42,7 @@ def lock_in_table(results: pd.DataFrame, reading: str, domain: str, methods: Seq
     methods : sequence of str
         Methods in ``results`` (one row each, in this order).
     optimum : float
-        The optimal steps of ``domain``, > 0.
+        The optimal steps of ``domain`` (:func:`fest.report.figures.optimal_steps`), > 0.
 
     Returns
     -------
