@@ -48,14 +48,17 @@ from fest.teaching.exercises.experiments import (
     check_window_means,
 )
 from fest.teaching.exercises.extended_sequence_trees import (
+    check_add_history_fn,
     check_est_stored_return,
     check_probable_histories_fn,
 )
 from fest.teaching.exercises.factored_est import (
+    LearnerParts,
     SequenceStub,
     check_conflation_share_fn,
     check_decays_until_pruned_fn,
     check_factored_epsilon_greedy,
+    check_learning_loop_fn,
 )
 from fest.teaching.exercises.hexq import (
     check_first_optimal_episode_fn,
@@ -87,6 +90,7 @@ from fest.teaching.exercises.value_and_policy_iteration import (
 )
 
 __all__ = [
+    "LearnerParts",
     "NotYet",
     "SequenceStub",
     "Verdict",
@@ -110,6 +114,7 @@ __all__ = [
     "check_greedy_policy_fn",
     "check_history_diff_fn",
     "check_iterative_evaluation_fn",
+    "check_learning_loop_fn",
     "check_level1_exits",
     "check_loglog_slope",
     "check_many_lamps",

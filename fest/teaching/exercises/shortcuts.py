@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from fest.domains import base
-from fest.learning import hexq, iti, policies, qlearning
+from fest.learning import agents, hexq, iti, policies, qlearning
 from fest.models import dp, factored, mdp, sdp
 from fest.report.claims import explanations
 from fest.report.claims.rules import optimal
@@ -49,6 +49,7 @@ REFERENCES: dict[str, tuple[Any, ...]] = {
     ),
     "Q-learning loop": (qlearning.QLearning,),
     "probable histories": (history.probable_histories, history.probable_paths),
+    "ADD-HISTORY": (est.ExtendedSequenceTree,),
     "history diff": (history.history_diff, history.state_diff),
     "replay": (history.apply_diff,),
     "tree edges": (initial_tree.InitialStateTree,),
@@ -67,6 +68,7 @@ REFERENCES: dict[str, tuple[Any, ...]] = {
         policies.choose,
         policies.epsilon_greedy,
     ),
+    "Alg. 13 loop": (agents.SequenceLearner,),
     "variable order": (hexq.variable_order, hexq.change_counts),
     "first optimal episode": (optimal.first_near_optimal,),
     "EST units": (est.ExtendedSequenceTree,),
