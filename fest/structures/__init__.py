@@ -24,7 +24,6 @@ from fest.structures.history import (
     history_diff,
     probable_histories,
     probable_paths,
-    probable_source,
     state_diff,
 )
 from fest.structures.initial_tree import InitialStateTree
@@ -53,7 +52,6 @@ __all__ = [
     "history_diff",
     "probable_histories",
     "probable_paths",
-    "probable_source",
     "state_diff",
     "update_tree",
 ]

@@ -21,12 +21,7 @@ import networkx as nx
 from fest.errors import InvalidActionError, InvalidModelError
 from fest.settings import Settings, check_settings
 from fest.structures.decay import DecayedValue, LazyDecay, RawSlots, Saved, restore
-from fest.structures.history import (
-    History,
-    check_history,
-    probable_histories,
-    probable_source,
-)
+from fest.structures.history import History, ProbableHistories, check_history, probable_paths
 from fest.structures.sequence import Node, SequenceBase, SequenceStructure
 
 __all__ = ["Cursor", "ESTNode", "ExtendedSequenceTree", "update_tree"]
@@ -169,14 +164,26 @@ class ExtendedSequenceTree(SequenceBase):
         InvalidHistoryError
             If ``history`` is not a History.
         """
-        source = probable_source(check_history(history))
-        if source is not None:  # a probable history: its episode's returns, computed once
-            probable, k = source
-            episode = probable.episode
-            self._add_path(episode.states, episode.actions, probable.returns, probable.paths[k])
-            return
+        check_history(history)
         self._add_path(history.states, history.actions, history.returns(self.settings.gamma),
                        range(len(history)))
+
+    def add_probable(self, batch: ProbableHistories, k: int) -> None:
+        """ADD-HISTORY of ``batch.history(k)``, reading the returns the batch computed once.
+
+        The same structure as ``add_history(batch.history(k))``, without rebuilding the
+        history or its returns (the probable histories of an episode share most positions).
+
+        Raises
+        ------
+        InvalidHistoryError
+            If ``batch`` is not a ProbableHistories or ``k`` not one of its indices.
+        InvalidSettingsError
+            If the batch's gamma is not ``settings.gamma``.
+        """
+        self._check_batch(batch, k)
+        episode = batch.episode
+        self._add_path(episode.states, episode.actions, batch.returns, batch.paths[k])
 
     def _add_path(self, S: Sequence[State], A: Sequence[int], G: Sequence[float],
                   path: Iterable[int]) -> None:
@@ -453,9 +460,12 @@ def update_tree(structure: SequenceStructure, episode_history: History,
 
     Works for any structure with the protocol (EST and Factored-EST). The probable
     histories (Alg. 11, ``settings.gamma``) are added in the order of
-    :func:`fest.structures.history.probable_histories`. ``settings.decay_every`` says when
-    ``structure.update()`` runs: "episode" once after all are added (Alg. 5 line 6 as
-    written); "history" after each added one (docs/ambiguities.md#decay-frequency).
+    :func:`fest.structures.history.probable_histories`, handed to the structure as one batch
+    (:func:`fest.structures.history.probable_paths`) when it has ``add_probable`` (EST and
+    Factored-EST: the same structure as ``add_history`` of each history), else one by one.
+    ``settings.decay_every`` says when ``structure.update()`` runs: "episode" once after all
+    are added (Alg. 5 line 6 as written); "history" after each added one
+    (docs/ambiguities.md#decay-frequency).
 
     Parameters
     ----------
@@ -475,12 +485,16 @@ def update_tree(structure: SequenceStructure, episode_history: History,
         If ``episode_history`` is not a History.
     """
     check_settings(settings)
-    added = probable_histories(episode_history, settings.gamma)  # checks the history
-    for h in added:
-        structure.add_history(h)
+    batch = probable_paths(episode_history, settings.gamma)  # checks the history
+    add_probable = getattr(structure, "add_probable", None)
+    for k in range(len(batch)):
+        if add_probable is not None:
+            add_probable(batch, k)
+        else:
+            structure.add_history(batch.history(k))
         if settings.decay_every == "history":
             structure.update()
     if settings.decay_every == "episode":
         structure.update()
-    return added
+    return batch.histories()
 

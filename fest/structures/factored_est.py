@@ -51,7 +51,12 @@ from fest.structures.factored_parts import (
     continuations,
     next_link,
 )
-from fest.structures.history import History, check_history, history_diff, probable_source
+from fest.structures.history import (
+    History,
+    ProbableHistories,
+    check_history,
+    history_diff,
+)
 from fest.structures.initial_tree import InitialStateTree, Leaf, StoredValue
 from fest.structures.sequence import Node, SequenceBase
 
@@ -203,19 +208,34 @@ class FactoredEST(SequenceBase):
         """
         if len(check_history(history)) == 0:
             return
-        source = probable_source(history)
-        if source is not None:  # a probable history: its episode's work, done once
-            probable, k = source
-            probable.checked(self, self._check_new_state)
-            episode = probable.episode
-            self._add_path(episode.states, episode.actions, probable.diffs(), probable.returns,
-                           probable.paths[k])
-            return
         for state in history.states:
             self._check_new_state(state)
         diffs = [S for _, S, _ in history_diff(history).steps]  # line 2
         self._add_path(history.states, history.actions, diffs,
                        history.returns(self.settings.gamma), range(len(history)))  # lines 3-6
+
+    def add_probable(self, batch: ProbableHistories, k: int) -> None:
+        """Alg. 12 on ``batch.history(k)``, reading the batch's work, done once per episode.
+
+        The same structure as ``add_history(batch.history(k))``: the batch's difference sets
+        and returns are those of its histories, and every state of its episode is checked
+        at the batch's first use by this structure (a bad state anywhere in the episode is
+        refused before anything of it is added).
+
+        Raises
+        ------
+        InvalidHistoryError
+            If ``batch`` is not a ProbableHistories or ``k`` not one of its indices.
+        InvalidSettingsError
+            If the batch's gamma is not ``settings.gamma``.
+        InvalidStateError
+            If a state of the episode does not fit the structure's variables.
+        """
+        self._check_batch(batch, k)
+        batch.checked(self, self._check_new_state)
+        episode = batch.episode
+        self._add_path(episode.states, episode.actions, batch.diffs(), batch.returns,
+                       batch.paths[k])
 
     def _check_new_state(self, state: State) -> None:
         """Check a state to be added; the first one fixes the number of variables."""

@@ -25,7 +25,6 @@ __all__ = [
     "history_diff",
     "probable_histories",
     "probable_paths",
-    "probable_source",
     "state_diff",
 ]
 
@@ -310,10 +309,11 @@ class ProbableHistories:
     Alg. 11 builds every probable history from suffixes it shares with others (line 6
     copies the best path of ``s_{i+1}``), so a position of the episode sits in many of
     them with the same successor, the same difference set and the same discounted
-    return. This form keeps each of those once. The histories it makes (:meth:`history`)
-    remember it (:func:`probable_source`), so that a structure adding them reads each
-    position's state check, difference set and return from here, computed once per
-    episode, with the numbers of adding the same histories built afresh.
+    return. This form keeps each of those once. A structure handed the batch
+    (``structure.add_probable(batch, k)``, as :func:`fest.structures.est.update_tree` does)
+    reads each position's state check, difference set and return from here, computed once
+    per episode, with the numbers of adding ``batch.history(k)``. The histories it makes
+    are plain :class:`History` objects: nothing of the batch travels with them.
 
     Attributes
     ----------
@@ -329,11 +329,14 @@ class ProbableHistories:
         (``rewards[p] + gamma * returns[next position]``, 0.0 after the last step, as
         :meth:`History.returns` computes it); NaN at positions on no path, and
         ``returns[len(episode)] == 0.0`` at the final state.
+    gamma : float
+        The discount of the returns.
     """
 
     episode: History
     paths: list[list[int]]
     returns: list[float]
+    gamma: float
     #: What the structures compute once per episode (:meth:`diffs`, :meth:`checked`).
     _cache: dict[object, Any] = field(default_factory=dict, compare=False, repr=False)
 
@@ -341,13 +344,11 @@ class ProbableHistories:
         return len(self.paths)
 
     def history(self, k: int) -> History:
-        """The ``k``-th probable history as a :class:`History` that remembers this source."""
+        """The ``k``-th probable history as a :class:`History` of its own."""
         S, A, r = self.episode.states, self.episode.actions, self.episode.rewards
         path = self.paths[k]
-        history = History._trusted([S[p] for p in path] + [S[-1]], [A[p] for p in path],
-                                   [r[p] for p in path])  # parts of a checked one
-        object.__setattr__(history, "_source", (self, k))
-        return history
+        return History._trusted([S[p] for p in path] + [S[-1]], [A[p] for p in path],
+                                [r[p] for p in path])  # parts of a checked one
 
     def histories(self) -> list[History]:
         """Every probable history, in order (what :func:`probable_histories` returns)."""
@@ -373,18 +374,6 @@ class ProbableHistories:
             for state in dict.fromkeys(self.episode.states):
                 check(state)
             done[id(by)] = by  # kept, so that the id is not reused while this lives
-
-
-def probable_source(history: History) -> tuple[ProbableHistories, int] | None:
-    """The :class:`ProbableHistories` and index ``history`` was made from, or None.
-
-    Examples
-    --------
-    >>> h = History([(0,), (1,)], [0], [1.0])
-    >>> probable_source(h) is None, probable_source(probable_histories(h, 0.9)[0])[1]
-    (True, 0)
-    """
-    return getattr(history, "_source", None)
 
 
 def probable_paths(history: History, gamma: float) -> ProbableHistories:
@@ -423,11 +412,14 @@ def probable_paths(history: History, gamma: float) -> ProbableHistories:
     """
     check_history(history)  # its parts are reused unchecked
     check_real("gamma", gamma, low=0.0, high=1.0)
+    # the batch's own copy: editing the episode afterwards cannot make its returns stale
+    history = History._trusted(list(history.states), list(history.actions),
+                               list(history.rewards))
     n = len(history)
     S, r = history.states, history.rewards
     returns = [math.nan] * n + [0.0]
     if n == 0:
-        return ProbableHistories(history, [], returns)
+        return ProbableHistories(history, [], returns, gamma)
     # best[s]: the position that starts the best path of s; then[i]: the position after i on
     # the path through i, fixed when i's path is set (Alg. 11 line 6 copies the path of
     # s_{i+1} as it is then), n after the last step; R[s]: the return of best[s].
@@ -448,7 +440,7 @@ def probable_paths(history: History, gamma: float) -> ProbableHistories:
             path.append(p)
             p = then[p]
         paths.append(path)
-    return ProbableHistories(history, paths, returns)
+    return ProbableHistories(history, paths, returns, gamma)
 
 
 def probable_histories(history: History, gamma: float) -> list[History]:

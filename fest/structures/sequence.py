@@ -13,10 +13,11 @@ import sys
 from collections.abc import Callable, Iterable, Mapping
 from typing import Any, Generic, Protocol, TypeVar
 
-from fest.errors import InvalidModelError, InvalidSettingsError
+from fest.checks import is_int
+from fest.errors import InvalidHistoryError, InvalidModelError, InvalidSettingsError
 from fest.settings import Settings, check_settings
 from fest.structures.decay import DECAY_MODES, DecayedValue, LazyDecay, RawSlots
-from fest.structures.history import History
+from fest.structures.history import History, ProbableHistories
 
 __all__ = ["Edge", "LazyEdge", "Node", "SequenceBase", "SequenceStructure", "deep_sizeof"]
 
@@ -25,7 +26,12 @@ C = TypeVar("C", bound="Node[Any]")
 
 
 class SequenceStructure(Protocol):
-    """What the learning loop needs from EST and Factored-EST (docs/internals.md)."""
+    """What the learning loop needs from EST and Factored-EST (docs/internals.md).
+
+    Both also have ``add_probable(batch, k)``, which :func:`fest.structures.est.update_tree`
+    uses when a structure has it: the history ``batch.history(k)`` of a
+    :class:`fest.structures.history.ProbableHistories`, added as ``add_history`` would.
+    """
 
     def add_history(self, history: History) -> None: ...
     def update(self) -> None: ...
@@ -104,6 +110,19 @@ class SequenceBase:
         if decay_mode == "lazy":
             self._psi = LazyDecay(settings.psi_decay, settings.psi_threshold)
             self._xi = LazyDecay(settings.xi_decay, settings.xi_threshold)
+
+    def _check_batch(self, batch: ProbableHistories, k: int) -> None:
+        """``add_probable``'s arguments: a batch of this structure's discount, an index in it."""
+        if not isinstance(batch, ProbableHistories):
+            raise InvalidHistoryError(
+                f"expected a fest.structures.history.ProbableHistories, got {batch!r}")
+        if batch.gamma != self.settings.gamma:
+            raise InvalidSettingsError(
+                f"the batch's returns are discounted by gamma={batch.gamma}, the structure's "
+                f"settings say gamma={self.settings.gamma}")
+        if not is_int(k) or not 0 <= k < len(batch):
+            raise InvalidHistoryError(
+                f"k must be an index of the batch's {len(batch)} histories, got {k!r}")
 
     @property
     def clock(self) -> dict[str, int] | None:

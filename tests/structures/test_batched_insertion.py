@@ -1,12 +1,13 @@
-"""Probable histories that share their episode's work against histories built afresh.
+"""Probable histories handed over as one batch against histories built afresh.
 
-``probable_histories`` makes histories that remember their episode
-(``fest.structures.history.probable_source``): EST and Factored-EST then read each position's
-state check, difference set and return computed once per episode. The reference adds copies
-of the same histories built by ``History(...)`` (no source: everything is recomputed per
+``update_tree`` hands an episode's probable histories to the structure as a batch
+(``probable_paths``, ``structure.add_probable``): EST and Factored-EST then read each
+position's state check, difference set and return computed once per episode. The reference
+adds copies of the same histories built by ``History(...)`` (everything recomputed per
 history). After every episode both structures must be bit-identical: paths, continuations,
-psi, xi, R (compared with ``==``), sizes. The size counters are checked against a recount
-after random operation sequences.
+psi, xi, R (compared with ``==``), sizes. A history, however it was made and whatever was
+edited in it, gives the structure an equal copy gives. The size counters are checked against
+a recount after random operation sequences.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import fest
+from fest.errors import InvalidHistoryError, InvalidSettingsError
 from fest.learning.agents import SequenceLearner
 from fest.learning.methods import make_learner, make_structure
 from fest.settings import READINGS, Settings
@@ -28,7 +30,6 @@ from fest.structures.history import (
     history_diff,
     probable_histories,
     probable_paths,
-    probable_source,
 )
 from tests.helpers.strategies import random_walks, tree_settings
 
@@ -76,12 +77,10 @@ def test_probable_paths_are_the_probable_histories():
     made = probable_histories(h, 0.9)
     assert made == probable.histories()
     for k, p in enumerate(made):
-        assert probable_source(p)[1] == k
         # returns at the positions are the history's own, bit for bit
         assert [probable.returns[i] for i in probable.paths[k]] + [0.0] == p.returns(0.9)
         assert [probable.diffs()[i] for i in probable.paths[k]] == \
             [d for _, d, _ in history_diff(p).steps]
-    assert probable_source(fresh(made[0])) is None
 
 
 @pytest.mark.parametrize("decay", DECAY_MODES)
@@ -92,7 +91,6 @@ def test_shared_insertion_is_bit_identical_to_one_by_one(kind, mode, decay, s, e
     shared, reference = build(kind, mode, s, decay), build(kind, mode, s, decay)
     for k, episode in enumerate(eps):
         added = update_tree(shared, episode, s)
-        assert all(probable_source(h) is not None for h in added)
         for h in added:
             reference.add_history(fresh(h))
             if s.decay_every == "history":
@@ -100,6 +98,46 @@ def test_shared_insertion_is_bit_identical_to_one_by_one(kind, mode, decay, s, e
         if s.decay_every == "episode":
             reference.update()
         assert picture(shared) == picture(reference), f"after episode {k}"
+
+
+@pytest.mark.parametrize(("kind", "mode"), KINDS)
+@settings(max_examples=25, deadline=None)
+@given(s=SETTINGS, episode=episodes(), data=st.data())
+def test_any_history_gives_what_an_equal_copy_gives(kind, mode, s, episode, data):
+    """Probable histories edited after they were made, and the batch after its episode was."""
+    made = probable_histories(episode, s.gamma)
+    edited, copies = build(kind, mode, s, "eager"), build(kind, mode, s, "eager")
+    for h in made:
+        if len(h) and data.draw(st.booleans()):
+            h.actions[0] = (h.actions[0] + 1) % N_ACTIONS
+            h.rewards[-1] += 1.0
+        edited.add_history(h)
+        copies.add_history(fresh(h))
+    assert picture(edited) == picture(copies)
+    batch = probable_paths(episode, s.gamma)
+    originals = [fresh(h) for h in batch.histories()]
+    if len(episode):
+        episode.actions[0] = (episode.actions[0] + 1) % N_ACTIONS  # after the batch was made
+    batched, one_by_one = build(kind, mode, s, "eager"), build(kind, mode, s, "eager")
+    for k, h in enumerate(originals):
+        batched.add_probable(batch, k)
+        one_by_one.add_history(h)
+    assert picture(batched) == picture(one_by_one)
+
+
+@pytest.mark.parametrize(("kind", "mode"), KINDS)
+def test_a_batch_is_refused_with_another_gamma_or_a_bad_index(kind, mode):
+    s = Settings()
+    structure = build(kind, mode, s, "eager")
+    batch = probable_paths(History([(0, 0, 0), (1, 0, 0)], [0], [1.0]), s.gamma)
+    with pytest.raises(InvalidSettingsError, match="gamma"):
+        structure.add_probable(probable_paths(batch.episode, s.gamma / 2), 0)
+    for k in (1, -1, 0.0):
+        with pytest.raises(InvalidHistoryError, match="index"):
+            structure.add_probable(batch, k)
+    with pytest.raises(InvalidHistoryError, match="ProbableHistories"):
+        structure.add_probable(batch.history(0), 0)
+    assert structure.size() == 0
 
 
 @pytest.mark.parametrize("decay", DECAY_MODES)

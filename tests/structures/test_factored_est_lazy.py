@@ -227,13 +227,13 @@ def test_lazy_equals_eager_on_a_learner_run():
     learner = make_learner("fest", env, s, np.random.default_rng(3))
     lazy = FactoredEST(s, variables=env.variables, decay_mode="lazy")
     episodes_seen = []
-    original = learner.structure.add_history
+    original = learner.structure.add_probable
 
-    def mirrored(h):  # the learner's structure is eager: replay every history on lazy
-        original(h)
-        episodes_seen.append(h)
+    def mirrored(batch, k):  # the learner's structure is eager: replay every history on lazy
+        original(batch, k)
+        episodes_seen.append(batch.history(k))
 
-    learner.structure.add_history = mirrored
+    learner.structure.add_probable = mirrored
     for e in range(6):
         learner.run_episode(seed=5 if e == 0 else None)
         for h in episodes_seen:
