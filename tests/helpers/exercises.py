@@ -25,7 +25,7 @@ CHECKS = {
     "F-EST size": ex.check_fest_size_fn,
     "ADD-STATE-DIFF": ex.check_add_state_diff,
     "containment test": ex.check_contains_fn,
-    "FACTORED-EST-ADD-HISTORY": ex.check_add_history_fn,
+    "FACTORED-EST-ADD-HISTORY": ex.check_factored_add_history_fn,
     "conflation share": ex.check_conflation_share_fn,
     "decays until pruned": ex.check_decays_until_pruned_fn,
     "factored epsilon-greedy": ex.check_factored_epsilon_greedy,

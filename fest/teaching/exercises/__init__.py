@@ -35,9 +35,9 @@ from fest.teaching.exercises.build_your_own_domain import (
     check_parents_fn,
 )
 from fest.teaching.exercises.decision_trees_and_difference_graphs import (
-    check_add_history_fn,
     check_add_state_diff,
     check_contains_fn,
+    check_factored_add_history_fn,
     check_fest_size_fn,
     check_tree_edges_fn,
     fest_as_dicts,
@@ -108,6 +108,7 @@ __all__ = [
     "check_est_stored_return",
     "check_est_units_fn",
     "check_expected_reward",
+    "check_factored_add_history_fn",
     "check_factored_epsilon_greedy",
     "check_fest_size_fn",
     "check_first_optimal_episode_fn",

@@ -30,9 +30,9 @@ from fest.teaching.exercises.base import (
 )
 
 __all__ = [
-    "check_add_history_fn",
     "check_add_state_diff",
     "check_contains_fn",
+    "check_factored_add_history_fn",
     "check_fest_size_fn",
     "check_tree_edges_fn",
     "fest_as_dicts",
@@ -554,8 +554,9 @@ def _random_taxi_history(rng: np.random.Generator) -> History:
     return History(states, actions, rewards)
 
 
-def check_add_history_fn(add_history: Callable[[dict, History, float, float], object],
-                         n_cases: int = 20, seed: int = 0) -> Verdict:
+def check_factored_add_history_fn(
+        add_history: Callable[[dict, History, float, float], object],
+        n_cases: int = 20, seed: int = 0) -> Verdict:
     """Exercise: complete ``add_history(est, history, gamma, alpha)``, FACTORED-EST-ADD-HISTORY
     (Alg. 12) on the dicts of :func:`fest_as_dicts`.
 

@@ -165,7 +165,7 @@ def add_history(est, history, gamma, alpha, *, slip=""):
 
 
 def test_add_history_right_and_on_the_notebook_histories():
-    assert ex.check_add_history_fn(add_history)
+    assert ex.check_factored_add_history_fn(add_history)
     f = FactoredEST(Settings(gamma=0.9, alpha=0.1))
     mine = {"children": {}}
     for h in [History([(0, 1, 2), (1, 1, 2), (1, 0, 0)], [2, 1], [-1.0, -1.0]),
@@ -188,17 +188,19 @@ def test_add_history_right_and_on_the_notebook_histories():
     ("R", "the return from s_i"),
 ])
 def test_add_history_mistakes(slip, hint):
-    verdict = ex.check_add_history_fn(lambda e, h, g, a: add_history(e, h, g, a, slip=slip))
+    verdict = ex.check_factored_add_history_fn(
+        lambda e, h, g, a: add_history(e, h, g, a, slip=slip))
     not_yet(verdict, hint)
     generic(verdict)
 
 
 def test_add_history_degenerate_answers():
-    generic(ex.check_add_history_fn(lambda e, h, g, a: {"children": {}}))
-    assert "expected the structure" in ex.check_add_history_fn(lambda e, h, g, a: None).message
-    assert "keys" in ex.check_add_history_fn(
+    generic(ex.check_factored_add_history_fn(lambda e, h, g, a: {"children": {}}))
+    assert "expected the structure" in ex.check_factored_add_history_fn(
+        lambda e, h, g, a: None).message
+    assert "keys" in ex.check_factored_add_history_fn(
         lambda e, h, g, a: {"children": {0: {}}}).message
-    refused = ex.check_add_history_fn(lambda e, h, g, a: FactoredEST(Settings()) and e)
+    refused = ex.check_factored_add_history_fn(lambda e, h, g, a: FactoredEST(Settings()) and e)
     assert not refused and "FactoredEST" in refused.message
     with pytest.raises(InvalidSettingsError):
         ex.fest_as_dicts(FactoredEST(Settings(), mode="exact"))
