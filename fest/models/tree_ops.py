@@ -98,15 +98,21 @@ class Forest:
         self.position = {name: i for i, name in enumerate(names)}
         self.ndigits = ndigits
         self.sizes = [len(v) for v in self.variables] * 2
-        self._leaves: dict[tuple, Node] = {}
-        self._nodes: dict[tuple, Node] = {}
+        self._floats: dict[float, Node] = {}      # float leaves, by value
+        self._leaves: dict[tuple, Node] = {}      # other leaves, by typed value
+        self._nodes: dict[tuple, Node] = {}       # internal nodes, by (key, *kids)
         self._uid = 0
 
     # -- making nodes -------------------------------------------------------------------
     def leaf(self, data: Hashable) -> Node:
         """The leaf holding ``data`` (a float rounded to ``ndigits``; any hashable)."""
-        if data.__class__ is float and self.ndigits is not None:
-            data = round(data, self.ndigits) + 0.0  # + 0.0: no -0.0
+        if data.__class__ is float:
+            if self.ndigits is not None:
+                data = round(data, self.ndigits) + 0.0  # + 0.0: no -0.0
+            found = self._floats.get(data)
+            if found is None:
+                found = self._floats[data] = Node(LEAF_KEY, (), data, self._next())
+            return found
         # typed keys: 1, 1.0 and True are different leaves, and so are (0, 1) and (0.0, 1.0)
         index = (tuple, tuple((x.__class__, x) for x in data)) if data.__class__ is tuple \
             else (data.__class__, data)
@@ -120,14 +126,16 @@ class Forest:
 
         Every child must test only keys after ``key`` (the caller keeps the order).
         """
-        kids = tuple(kids)
         first = kids[0]
-        if all(kid is first for kid in kids):
+        for kid in kids:
+            if kid is not first:
+                break
+        else:
             return first
-        index = (key, *(kid.uid for kid in kids))
+        index = (key, *kids)      # nodes hash by identity: equal nodes are one object
         found = self._nodes.get(index)
         if found is None:
-            found = self._nodes[index] = Node(key, kids, None, self._next())
+            found = self._nodes[index] = Node(key, tuple(kids), None, self._next())
         return found
 
     def _next(self) -> int:
@@ -159,21 +167,21 @@ class Forest:
         Memoised on the tuple of subtrees, so the work is at most the product of the
         sizes and usually far less.
         """
-        cache: dict[tuple[int, ...], Node] = {}
+        cache: dict[tuple[Node, ...], Node] = {}
         sizes, leaf, node = self.sizes, self.leaf, self.node
 
         def rec(ns: tuple[Node, ...]) -> Node:
-            index = tuple(n.uid for n in ns)
-            found = cache.get(index)
+            found = cache.get(ns)
             if found is not None:
                 return found
-            top = min(n.key for n in ns)
+            top = min([nd.key for nd in ns])
             if top == LEAF_KEY:
-                out = leaf(fn(*(n.data for n in ns)))
-            else:
-                out = node(top, [rec(tuple(n.kids[j] if n.key == top else n for n in ns))
-                                 for j in range(sizes[top])])
-            cache[index] = out
+                out = leaf(fn(*[nd.data for nd in ns]))
+            else:   # the j-th child of the nodes testing top, the others as they are
+                size = sizes[top]
+                out = node(top, [rec(kids) for kids in zip(
+                    *[nd.kids if nd.key == top else (nd,) * size for nd in ns], strict=True)])
+            cache[ns] = out
             return out
 
         return rec(tuple(nodes))
@@ -183,21 +191,20 @@ class Forest:
 
         The kids may test keys before ``key``: those tests are moved above it.
         """
-        cache: dict[tuple[int, ...], Node] = {}
+        cache: dict[tuple[Node, ...], Node] = {}
         sizes, node = self.sizes, self.node
 
         def rec(ks: tuple[Node, ...]) -> Node:
-            index = tuple(k.uid for k in ks)
-            found = cache.get(index)
+            found = cache.get(ks)
             if found is not None:
                 return found
-            top = min(key, *(k.key for k in ks))
+            top = min(key, *[k.key for k in ks])
             if top == key:
                 out = node(key, [k.kids[j] if k.key == key else k for j, k in enumerate(ks)])
             else:
-                out = node(top, [rec(tuple(k.kids[j] if k.key == top else k for k in ks))
+                out = node(top, [rec(tuple([k.kids[j] if k.key == top else k for k in ks]))
                                  for j in range(sizes[top])])
-            cache[index] = out
+            cache[ks] = out
             return out
 
         return rec(tuple(kids))
@@ -250,17 +257,17 @@ class Forest:
         InvalidModelError
             If ``root`` already tests a next-state variable.
         """
-        memo: dict[int, Node] = {}
+        memo: dict[Node, Node] = {}
         n = self.n
 
         def rec(nd: Node) -> Node:
             if nd.is_leaf:
                 return nd
-            found = memo.get(nd.uid)
+            found = memo.get(nd)
             if found is None:
                 if nd.key < n:
                     raise InvalidModelError("prime: the tree already tests the next state")
-                found = memo[nd.uid] = self.node(nd.key - n, [rec(k) for k in nd.kids])
+                found = memo[nd] = self.node(nd.key - n, [rec(k) for k in nd.kids])
             return found
 
         return rec(root)
@@ -274,7 +281,7 @@ class Forest:
         ``x_i'`` with children ``f_j`` regresses to ``sum_j P(x_i' = j | s) Regress(f_j)``;
         the order guarantees ``f_j`` tests ``x_i'`` no more. The ``t`` layer is kept.
         """
-        memo: dict[int, Node] = {}
+        memo: dict[Node, Node] = {}
         n = self.n
 
         def expect(dist: tuple[float, ...], *values: float) -> float:
@@ -287,10 +294,10 @@ class Forest:
         def rec(nd: Node) -> Node:
             if nd.key >= n:       # a leaf or the current-state layer: nothing to regress
                 return nd
-            found = memo.get(nd.uid)
+            found = memo.get(nd)
             if found is None:
-                found = memo[nd.uid] = self.apply(expect, [cpt(nd.key),
-                                                           *(rec(k) for k in nd.kids)])
+                found = memo[nd] = self.apply(expect, [cpt(nd.key),
+                                                       *(rec(k) for k in nd.kids)])
             return found
 
         return rec(root)
