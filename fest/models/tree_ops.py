@@ -161,27 +161,39 @@ class Forest:
         return (self.variables[key], "t+1") if key < self.n else (self.variables[key - self.n], "t")
 
     # -- the operations ---------------------------------------------------------------
-    def apply(self, fn: Callable[..., Hashable], nodes: Sequence[Node]) -> Node:
+    def apply(self, fn: Callable[..., Hashable], nodes: Sequence[Node], *,
+              known: Callable[[tuple[Node, ...]], Node | None] | None = None) -> Node:
         """The tree of ``fn(leaf_1, ..., leaf_m)``: the m-ary Merge of ordered trees.
 
         Memoised on the tuple of subtrees, so the work is at most the product of the
         sizes and usually far less.
+
+        Parameters
+        ----------
+        fn : callable (leaf data, ...) -> hashable
+        nodes : sequence of Node
+        known : callable (tuple of Node) -> Node or None, optional
+            A terminal case: the result for these subtrees when it is known without going
+            down to the leaves (such as ``x * 0 = 0``), else None. It must return the
+            tree that recursion would build.
         """
-        cache: dict[tuple[Node, ...], Node] = {}
+        memo: dict[tuple[Node, ...], Node] = {}
         sizes, leaf, node = self.sizes, self.leaf, self.node
 
         def rec(ns: tuple[Node, ...]) -> Node:
-            found = cache.get(ns)
+            found = memo.get(ns)
             if found is not None:
                 return found
-            top = min([nd.key for nd in ns])
-            if top == LEAF_KEY:
-                out = leaf(fn(*[nd.data for nd in ns]))
-            else:   # the j-th child of the nodes testing top, the others as they are
-                size = sizes[top]
-                out = node(top, [rec(kids) for kids in zip(
-                    *[nd.kids if nd.key == top else (nd,) * size for nd in ns], strict=True)])
-            cache[ns] = out
+            out = None if known is None else known(ns)
+            if out is None:
+                top = min([nd.key for nd in ns])
+                if top == LEAF_KEY:
+                    out = leaf(fn(*[nd.data for nd in ns]))
+                else:   # the j-th child of the nodes testing top, the others as they are
+                    size = sizes[top]
+                    out = node(top, [rec(kids) for kids in zip(
+                        *[nd.kids if nd.key == top else (nd,) * size for nd in ns], strict=True)])
+            memo[ns] = out
             return out
 
         return rec(tuple(nodes))
@@ -278,29 +290,44 @@ class Forest:
         ``cpt(i)`` is the ordered CPT of variable ``i``: a tree over the current state
         whose leaves are tuples of probabilities, one per value of the variable. Without
         synchronic arcs the next values are independent given ``s``, so a test of
-        ``x_i'`` with children ``f_j`` regresses to ``sum_j P(x_i' = j | s) Regress(f_j)``;
-        the order guarantees ``f_j`` tests ``x_i'`` no more. The ``t`` layer is kept.
+        ``x_i'`` with children ``f_j`` regresses to ``sum_j P(x_i' = j | s) Regress(f_j)``
+        (:meth:`expectation`); the order guarantees ``f_j`` tests ``x_i'`` no more. The
+        ``t`` layer is kept.
         """
         memo: dict[Node, Node] = {}
         n = self.n
-
-        def expect(dist: tuple[float, ...], *values: float) -> float:
-            total = 0.0
-            for p, v in zip(dist, values, strict=True):
-                if p:
-                    total += p * v
-            return total
 
         def rec(nd: Node) -> Node:
             if nd.key >= n:       # a leaf or the current-state layer: nothing to regress
                 return nd
             found = memo.get(nd)
             if found is None:
-                found = memo[nd] = self.apply(expect, [cpt(nd.key),
-                                                       *(rec(k) for k in nd.kids)])
+                found = memo[nd] = self.expectation(cpt(nd.key), [rec(k) for k in nd.kids])
             return found
 
         return rec(root)
+
+    def expectation(self, dist: Node, kids: Sequence[Node]) -> Node:
+        """The tree of ``sum_j p_j(s) kids[j](s)``, where ``dist`` has the leaves ``(p_j)``.
+
+        Once the path fixes the distribution, only the outcomes of positive probability
+        are merged further, and a certain outcome is its subtree itself: the same tree,
+        and the same floats, as merging every child down to the leaves.
+        """
+        def known(ns: tuple[Node, ...]) -> Node | None:
+            first = ns[0]
+            if first.key != LEAF_KEY:
+                return None
+            live = [(p, kid) for p, kid in zip(first.data, ns[1:], strict=True) if p]
+            if not live:
+                return self.leaf(0.0)
+            if len(live) == 1 and live[0][0] == 1.0:
+                return live[0][1]          # 0.0 + 1.0 * v is v
+            weights = tuple(p for p, _ in live)
+            return self.apply(lambda *values: _expect(weights, *values),
+                              [kid for _, kid in live])
+
+        return self.apply(_expect, [dist, *kids], known=known)
 
     # -- reading ----------------------------------------------------------------------
     def reachable(self, root: Node) -> Iterator[Node]:
@@ -330,6 +357,15 @@ class Forest:
         while not nd.is_leaf:
             nd = nd.kids[obs[nd.key - n] if nd.key >= n else next_obs[nd.key]]
         return nd.data
+
+
+def _expect(dist: Sequence[float], *values: float) -> float:
+    """``sum_j dist[j] * values[j]`` over the outcomes of positive probability, in order."""
+    total = 0.0
+    for p, v in zip(dist, values, strict=True):
+        if p:
+            total += p * v
+    return total
 
 
 def digits_of(tolerance: float) -> int:
