@@ -556,6 +556,10 @@ class _Backup:
                                       forest.from_tree(valid, _bool)])
         self._cpts: dict[tuple[int, int], Node] = {}
         self._rewards: dict[int, Node] = {}
+        # computed tables (tree_ops.Forest.apply): one per operation, shared by every action
+        # and sweep of this solve
+        self._expected: dict[tuple[Node, ...], Node] = {}
+        self._backed_up: dict[tuple[Node, ...], Node] = {}
 
     def cpt(self, a: int, i: int) -> Node:
         """The ordered CPT of variable ``i`` under action ``a``: leaves are probability tuples."""
@@ -587,10 +591,13 @@ class _Backup:
         Regress is linear, so the reward is regressed once and added to the regressed
         ``gamma V'``: the same function as regressing their merge (docs/ambiguities.md#sdp).
         """
-        gamma, forest = self.gamma, self.forest
-        future = forest.regress(Vp, lambda i: self.cpt(a, i))
-        return forest.apply(lambda done, r, v: 0.0 if done else r + gamma * v,
-                            [self.mask, self.reward(a), future])
+        forest = self.forest
+        future = forest.regress(Vp, lambda i: self.cpt(a, i), self._expected)
+        return forest.apply(self._backup, [self.mask, self.reward(a), future],
+                            cache=self._backed_up)
+
+    def _backup(self, done: bool, r: float, v: float) -> float:
+        return 0.0 if done else r + self.gamma * v
 
     def all_q(self, V: Node) -> list[Node]:
         Vp = self.forest.prime(V)

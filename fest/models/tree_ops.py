@@ -101,6 +101,8 @@ class Forest:
         self._floats: dict[float, Node] = {}      # float leaves, by value
         self._leaves: dict[tuple, Node] = {}      # other leaves, by typed value
         self._nodes: dict[tuple, Node] = {}       # internal nodes, by (key, *kids)
+        # computed tables of the weighted sums of :meth:`expectation`, by weights
+        self._sums: dict[tuple[float, ...], dict[tuple[Node, ...], Node]] = {}
         self._uid = 0
 
     # -- making nodes -------------------------------------------------------------------
@@ -162,6 +164,7 @@ class Forest:
 
     # -- the operations ---------------------------------------------------------------
     def apply(self, fn: Callable[..., Hashable], nodes: Sequence[Node], *,
+              cache: dict[tuple[Node, ...], Node] | None = None,
               known: Callable[[tuple[Node, ...]], Node | None] | None = None) -> Node:
         """The tree of ``fn(leaf_1, ..., leaf_m)``: the m-ary Merge of ordered trees.
 
@@ -172,12 +175,17 @@ class Forest:
         ----------
         fn : callable (leaf data, ...) -> hashable
         nodes : sequence of Node
+        cache : dict, optional
+            The memo, kept by the caller to share results between calls with the same
+            ``fn`` (a computed table, as decision-diagram packages keep one per operator):
+            it maps a tuple of subtrees to the tree of ``fn`` on them. Only ever pass one
+            dict to calls whose ``fn`` computes the same function.
         known : callable (tuple of Node) -> Node or None, optional
             A terminal case: the result for these subtrees when it is known without going
             down to the leaves (such as ``x * 0 = 0``), else None. It must return the
             tree that recursion would build.
         """
-        memo: dict[tuple[Node, ...], Node] = {}
+        memo: dict[tuple[Node, ...], Node] = {} if cache is None else cache
         sizes, leaf, node = self.sizes, self.leaf, self.node
 
         def rec(ns: tuple[Node, ...]) -> Node:
@@ -284,7 +292,8 @@ class Forest:
 
         return rec(root)
 
-    def regress(self, root: Node, cpt: Callable[[int], Node]) -> Node:
+    def regress(self, root: Node, cpt: Callable[[int], Node],
+                cache: dict[tuple[Node, ...], Node] | None = None) -> Node:
         """Regress: ``sum_s' P(s' | s) f(s, s')`` for the tree ``f`` of ``root`` (PRegress).
 
         ``cpt(i)`` is the ordered CPT of variable ``i``: a tree over the current state
@@ -292,27 +301,32 @@ class Forest:
         synchronic arcs the next values are independent given ``s``, so a test of
         ``x_i'`` with children ``f_j`` regresses to ``sum_j P(x_i' = j | s) Regress(f_j)``
         (:meth:`expectation`); the order guarantees ``f_j`` tests ``x_i'`` no more. The
-        ``t`` layer is kept.
+        ``t`` layer is kept. ``cache`` is the computed table of :meth:`expectation`: one
+        dict may serve every call on this forest (other actions, later sweeps).
         """
         memo: dict[Node, Node] = {}
         n = self.n
+        table: dict[tuple[Node, ...], Node] = {} if cache is None else cache
 
         def rec(nd: Node) -> Node:
             if nd.key >= n:       # a leaf or the current-state layer: nothing to regress
                 return nd
             found = memo.get(nd)
             if found is None:
-                found = memo[nd] = self.expectation(cpt(nd.key), [rec(k) for k in nd.kids])
+                found = memo[nd] = self.expectation(cpt(nd.key), [rec(k) for k in nd.kids],
+                                                    table)
             return found
 
         return rec(root)
 
-    def expectation(self, dist: Node, kids: Sequence[Node]) -> Node:
+    def expectation(self, dist: Node, kids: Sequence[Node],
+                    cache: dict[tuple[Node, ...], Node] | None = None) -> Node:
         """The tree of ``sum_j p_j(s) kids[j](s)``, where ``dist`` has the leaves ``(p_j)``.
 
         Once the path fixes the distribution, only the outcomes of positive probability
         are merged further, and a certain outcome is its subtree itself: the same tree,
         and the same floats, as merging every child down to the leaves.
+        ``cache`` is a computed table shared by calls (see :meth:`apply`).
         """
         def known(ns: tuple[Node, ...]) -> Node | None:
             first = ns[0]
@@ -325,9 +339,10 @@ class Forest:
                 return live[0][1]          # 0.0 + 1.0 * v is v
             weights = tuple(p for p, _ in live)
             return self.apply(lambda *values: _expect(weights, *values),
-                              [kid for _, kid in live])
+                              [kid for _, kid in live],
+                              cache=self._sums.setdefault(weights, {}))
 
-        return self.apply(_expect, [dist, *kids], known=known)
+        return self.apply(_expect, [dist, *kids], cache=cache, known=known)
 
     # -- reading ----------------------------------------------------------------------
     def reachable(self, root: Node) -> Iterator[Node]:
