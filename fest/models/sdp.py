@@ -51,7 +51,7 @@ from fest.checks import check_int, is_real
 from fest.errors import InvalidMDPError, InvalidModelError, UnknownNameError
 from fest.models.factored import FactoredMDP
 from fest.models.tree import Tree, Variable
-from fest.models.tree_ops import Forest, Node, digits_of
+from fest.models.tree_ops import LEAF_KEY, Forest, Node, digits_of
 
 __all__ = [
     "LEAF_TOLERANCE",
@@ -439,10 +439,8 @@ def structured_value_iteration(fmdp: FactoredMDP, theta: float = 1e-8,
     V = forest.leaf(0.0)
     deltas: list[float] = []
     converged = False
-    actions = range(len(fmdp.actions))
     for _ in range(max_iterations):
-        Vp = forest.prime(V)
-        new = forest.apply(lambda *q: max(q), [backup.q(a, Vp) for a in actions])
+        new = backup.best(forest.prime(V))
         delta = backup.max_difference(new, V)
         V = new
         deltas.append(delta)
@@ -560,6 +558,7 @@ class _Backup:
         # and sweep of this solve
         self._expected: dict[tuple[Node, ...], Node] = {}
         self._backed_up: dict[tuple[Node, ...], Node] = {}
+        self._best_backed_up: dict[tuple[Node, ...], Node] = {}
 
     def cpt(self, a: int, i: int) -> Node:
         """The ordered CPT of variable ``i`` under action ``a``: leaves are probability tuples."""
@@ -596,6 +595,25 @@ class _Backup:
         return forest.apply(self._backup, [self.mask, self.reward(a), future],
                             cache=self._backed_up)
 
+    def best(self, Vp: Node) -> Node:
+        """``max_a Q_a`` in one merge of the mask, every ``R_a`` and every ``Regress(V', a)``.
+
+        The Q trees are not built: ``max_a round(r_a + gamma v_a)`` is
+        ``round(max_a (r_a + gamma v_a))`` (rounding is monotone), so this is the max-merge
+        of the trees of :meth:`q`, leaf for leaf.
+        """
+        forest, actions = self.forest, range(len(self.fmdp.actions))
+        futures = [forest.regress(Vp, lambda i, a=a: self.cpt(a, i), self._expected)
+                   for a in actions]
+        parts = [self.mask, *(x for a in actions for x in (self.reward(a), futures[a]))]
+        return forest.apply(self._best_backup, parts, cache=self._best_backed_up)
+
+    def _best_backup(self, done: bool, *pairs: float) -> float:
+        if done:
+            return 0.0
+        gamma = self.gamma
+        return max([pairs[k] + gamma * pairs[k + 1] for k in range(0, len(pairs), 2)])
+
     def _backup(self, done: bool, r: float, v: float) -> float:
         return 0.0 if done else r + self.gamma * v
 
@@ -605,23 +623,21 @@ class _Backup:
 
     def max_difference(self, first: Node, second: Node) -> float:
         """The largest ``|first(s) - second(s)|``, without building the difference tree."""
-        cache: dict[tuple[int, int], float] = {}
-        sizes = self.forest.sizes
+        cache: dict[tuple[Node, Node], float] = {}
 
         def rec(x: Node, y: Node) -> float:
             if x is y:
                 return 0.0
-            index = (x.uid, y.uid)
-            found = cache.get(index)
+            found = cache.get((x, y))
             if found is None:
-                top = min(x.key, y.key)
-                if x.is_leaf and y.is_leaf:
-                    found = abs(x.data - y.data)
+                if x.key == y.key:
+                    found = abs(x.data - y.data) if x.key == LEAF_KEY else max(
+                        [rec(a, b) for a, b in zip(x.kids, y.kids, strict=True)])
+                elif x.key < y.key:
+                    found = max([rec(a, y) for a in x.kids])
                 else:
-                    found = max(rec(x.kids[j] if x.key == top else x,
-                                    y.kids[j] if y.key == top else y)
-                                for j in range(sizes[top]))
-                cache[index] = found
+                    found = max([rec(x, b) for b in y.kids])
+                cache[(x, y)] = found
             return found
 
         return float(rec(first, second))
