@@ -439,8 +439,9 @@ def structured_value_iteration(fmdp: FactoredMDP, theta: float = 1e-8,
     V = forest.leaf(0.0)
     deltas: list[float] = []
     converged = False
+    sweep = forest.compiled(lambda V: backup.best(forest.prime(V)))
     for _ in range(max_iterations):
-        new = backup.best(forest.prime(V))
+        new = sweep(V)
         delta = backup.max_difference(new, V)
         V = new
         deltas.append(delta)
@@ -512,11 +513,16 @@ def structured_policy_iteration(fmdp: FactoredMDP, theta: float = 1e-10,
     for rounds in range(1, max_iterations + 1):
         used = sorted(set(forest.leaf_data(pi)))
         where = {a: k for k, a in enumerate(used)}
+
+        def evaluate(V: Node, pi: Node = pi, where: dict[int, int] = where) -> Node:
+            Vp = forest.prime(V)   # V <- Q_pi(s)(V): each leaf's action, along the policy
+            return forest.apply(lambda a, *q: q[where[a]],
+                                [pi, *(backup.q(a, Vp) for a in where)])
+
+        sweep = forest.compiled(evaluate)
         first = None
         for _ in range(max_sweeps):
-            Vp = forest.prime(V)
-            new = forest.apply(lambda a, *q, where=where: q[where[a]],
-                               [pi, *(backup.q(a, Vp) for a in used)])
+            new = sweep(V)
             delta = backup.max_difference(new, V)
             V = new
             first = delta if first is None else first

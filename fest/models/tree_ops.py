@@ -101,16 +101,23 @@ class Forest:
         self._floats: dict[float, Node] = {}      # float leaves, by value
         self._leaves: dict[tuple, Node] = {}      # other leaves, by typed value
         self._nodes: dict[tuple, Node] = {}       # internal nodes, by (key, *kids)
-        # computed tables of the weighted sums of :meth:`expectation`, by weights
-        self._sums: dict[tuple[float, ...], dict[tuple[Node, ...], Node]] = {}
+        # the weighted sums of :meth:`expectation`, by weights: their function and table
+        self._sums: dict[tuple[float, ...], tuple[Callable[..., float], dict]] = {}
+        self._lazies: dict[tuple, _Lazy] = {}     # leaf computations of :meth:`compiled`
+        self._recording = False
         self._uid = 0
 
     # -- making nodes -------------------------------------------------------------------
+    def rounded(self, data: Hashable) -> Hashable:
+        """``data`` as a leaf holds it: a float rounded to ``ndigits``, never -0.0."""
+        if data.__class__ is float and self.ndigits is not None:
+            return round(data, self.ndigits) + 0.0
+        return data
+
     def leaf(self, data: Hashable) -> Node:
         """The leaf holding ``data`` (a float rounded to ``ndigits``; any hashable)."""
+        data = self.rounded(data)
         if data.__class__ is float:
-            if self.ndigits is not None:
-                data = round(data, self.ndigits) + 0.0  # + 0.0: no -0.0
             found = self._floats.get(data)
             if found is None:
                 found = self._floats[data] = Node(LEAF_KEY, (), data, self._next())
@@ -187,6 +194,7 @@ class Forest:
         """
         memo: dict[tuple[Node, ...], Node] = {} if cache is None else cache
         sizes, leaf, node = self.sizes, self.leaf, self.node
+        recording = self._recording
 
         def rec(ns: tuple[Node, ...]) -> Node:
             found = memo.get(ns)
@@ -196,7 +204,11 @@ class Forest:
             if out is None:
                 top = min([nd.key for nd in ns])
                 if top == LEAF_KEY:
-                    out = leaf(fn(*[nd.data for nd in ns]))
+                    data = [nd.data for nd in ns]
+                    if recording and any(x.__class__ is _Lazy for x in data):
+                        out = leaf(self._defer(fn, data))
+                    else:
+                        out = leaf(fn(*data))
                 else:   # the j-th child of the nodes testing top, the others as they are
                     size = sizes[top]
                     out = node(top, [rec(kids) for kids in zip(
@@ -338,11 +350,64 @@ class Forest:
             if len(live) == 1 and live[0][0] == 1.0:
                 return live[0][1]          # 0.0 + 1.0 * v is v
             weights = tuple(p for p, _ in live)
-            return self.apply(lambda *values: _expect(weights, *values),
-                              [kid for _, kid in live],
-                              cache=self._sums.setdefault(weights, {}))
+            found = self._sums.get(weights)
+            if found is None:
+                found = self._sums[weights] = (
+                    lambda *values: _expect(weights, *values), {})
+            return self.apply(found[0], [kid for _, kid in live], cache=found[1])
 
         return self.apply(_expect, [dist, *kids], cache=cache, known=known)
+
+    # -- replaying the leaf arithmetic -----------------------------------------------
+    def compiled(self, fn: Callable[[Node], Node]) -> Callable[[Node], Node]:
+        """``fn``, replayed from a recording when its argument has a shape seen before.
+
+        ``fn`` is a computation on trees of this forest (Merges, Regresses, ... with fixed
+        other operands) whose result depends only on its argument, and which reads the
+        argument's leaves only through the leaf functions it merges with (a terminal case
+        of :meth:`apply` may read the fixed operands only). Two trees have the same
+        *shape* when they differ only by the data of their leaves: then ``fn`` makes the
+        same leaf computations on both, from the same operands, in the same places. The
+        first argument of a shape is computed by ``fn``; at the second, ``fn`` runs once on
+        a copy whose leaves are symbols, which records each leaf computation (its function
+        and operands) and the result's tree over them; every later argument of that shape
+        costs one pass over the recorded computations (each rounded as :meth:`leaf` does)
+        and one over the result's nodes. The answer is the same node as ``fn``'s: the same
+        floats in the same places, and equal trees of a forest are one node.
+        """
+        programs: dict[tuple, _Program | None] = {}
+
+        def run(root: Node) -> Node:
+            structure, leaves = _shape(root)
+            program = programs.get(structure)
+            if program is None:
+                if structure not in programs:       # first seen: computed as it is
+                    programs[structure] = None
+                    return fn(root)
+                program = programs[structure] = self._record(fn, structure, len(leaves))
+            return program.replay(self, [nd.data for nd in leaves])
+
+        return run
+
+    def _record(self, fn: Callable[[Node], Node], structure: tuple, n_leaves: int) -> _Program:
+        symbols = [self.leaf(_Lazy(None, (i,))) for i in range(n_leaves)]
+        made: list[Node] = []
+        for key, refs in structure:
+            made.append(self.node(key, [symbols[~r] if r < 0 else made[r] for r in refs]))
+        self._recording = True
+        try:
+            out = fn(made[-1] if made else symbols[0])
+        finally:
+            self._recording = False
+        return _Program(out, n_leaves)
+
+    def _defer(self, fn: Callable[..., Hashable], data: Sequence[Any]) -> _Lazy:
+        """The leaf computation ``fn(*data)``, one object per function and typed operands."""
+        index = (fn, *((x.__class__, x) for x in data))
+        found = self._lazies.get(index)
+        if found is None:
+            found = self._lazies[index] = _Lazy(fn, tuple(data))
+        return found
 
     # -- reading ----------------------------------------------------------------------
     def reachable(self, root: Node) -> Iterator[Node]:
@@ -372,6 +437,105 @@ class Forest:
         while not nd.is_leaf:
             nd = nd.kids[obs[nd.key - n] if nd.key >= n else next_obs[nd.key]]
         return nd.data
+
+
+class _Lazy:
+    """A leaf computation recorded by :meth:`Forest.compiled`: ``fn(*args)``, or the
+    argument's leaf ``args[0]`` when ``fn`` is None. Operands may be lazy themselves."""
+
+    __slots__ = ("args", "fn")
+
+    def __init__(self, fn: Callable[..., Hashable] | None, args: tuple) -> None:
+        self.fn, self.args = fn, args
+
+
+class _Program:
+    """The recording of :meth:`Forest.compiled` for one shape of argument.
+
+    ``steps`` are the leaf computations in an order that puts operands first, each as
+    ``(fn, operands, [(position, slot), ...])`` where a slot indexes the values (the
+    argument's leaves, then the steps' results); ``build`` rebuilds the result's nodes
+    children first: ``(None, slot)`` for a computed leaf, ``(LEAF_KEY, leaf)`` for a
+    constant one, ``(key, [index in build])`` for a test of ``key``.
+    """
+
+    def __init__(self, out: Node, n_leaves: int) -> None:
+        slot: dict[_Lazy, int] = {}
+        self.steps: list[tuple[Callable[..., Hashable], list, list[tuple[int, int]]]] = []
+
+        def value(x: Any) -> int | None:     # the slot of a lazy operand, after its own
+            if x.__class__ is not _Lazy:
+                return None
+            if x.fn is None:
+                return x.args[0]
+            found = slot.get(x)
+            if found is None:
+                operands = list(x.args)
+                where = [(k, s) for k, a in enumerate(operands)
+                         if (s := value(a)) is not None]
+                self.steps.append((x.fn, operands, where))
+                found = slot[x] = n_leaves + len(self.steps) - 1
+            return found
+
+        self.build: list[tuple[int | None, Any]] = []
+        index: dict[Node, int] = {}
+
+        def visit(nd: Node) -> int:
+            found = index.get(nd)
+            if found is None:
+                if nd.key == LEAF_KEY:
+                    s = value(nd.data)
+                    self.build.append((LEAF_KEY, nd) if s is None else (None, s))
+                else:
+                    self.build.append((nd.key, [visit(k) for k in nd.kids]))
+                found = index[nd] = len(self.build) - 1
+            return found
+
+        visit(out)
+
+    def replay(self, forest: Forest, leaves: list[Any]) -> Node:
+        """The result for an argument whose leaves hold ``leaves`` (in shape order)."""
+        values, rounded, leaf, node = list(leaves), forest.rounded, forest.leaf, forest.node
+        for fn, operands, where in self.steps:
+            args = operands.copy()
+            for k, s in where:
+                args[k] = values[s]
+            values.append(rounded(fn(*args)))
+        made: list[Node] = []
+        for key, what in self.build:
+            if key is None:
+                made.append(leaf(values[what]))
+            elif key == LEAF_KEY:
+                made.append(what)
+            else:
+                made.append(node(key, [made[k] for k in what]))
+        return made[-1]
+
+
+def _shape(root: Node) -> tuple[tuple, list[Node]]:
+    """The shape of ``root`` and its distinct leaves in shape order.
+
+    The shape is the list, children first, of the internal nodes as ``(key, refs)``: a ref
+    ``r >= 0`` is the ``r``-th internal node, ``r < 0`` the ``~r``-th leaf.
+    """
+    leaves: list[Node] = []
+    structure: list[tuple[int, tuple[int, ...]]] = []
+    ref: dict[Node, int] = {}
+
+    def rec(nd: Node) -> int:
+        found = ref.get(nd)
+        if found is None:
+            if nd.key == LEAF_KEY:
+                leaves.append(nd)
+                found = ~(len(leaves) - 1)
+            else:
+                structure.append((nd.key, tuple([rec(k) for k in nd.kids])))
+                found = len(structure) - 1
+            ref[nd] = found
+        return found
+
+    rec(root)
+    return tuple(structure), leaves
 
 
 def _expect(dist: Sequence[float], *values: float) -> float:

@@ -1,0 +1,118 @@
+"""The fast paths of tree_ops give the nodes of the plain recursion, float for float.
+
+- Forest.expectation (only the outcomes of positive probability are merged further, a
+  certain outcome is its subtree) is the plain merge of every child with the expectation.
+- Computed tables shared between calls change no result.
+- Forest.compiled (a recording of the leaf computations, replayed for a tree of a shape
+  seen before) returns the very node of the computation it replays, on random trees of one
+  shape with random leaves, also when leaves become equal (then the shape changes).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from fest.models.tree import Variable
+from fest.models.tree_ops import LEAF_KEY, Forest, Node
+
+
+def random_node(forest: Forest, rng: np.random.Generator, keys: list[int], leaf, depth: int,
+                ) -> Node:
+    """A random ordered tree testing ``keys`` (in order, some skipped)."""
+    if depth == 0 or not keys or rng.random() < 0.2:
+        return forest.leaf(leaf())
+    k = int(rng.integers(len(keys)))
+    key, rest = keys[k], keys[k + 1:]
+    return forest.node(key, [random_node(forest, rng, rest, leaf, depth - 1)
+                             for _ in range(forest.sizes[key])])
+
+
+def distribution(rng: np.random.Generator, size: int) -> tuple[float, ...]:
+    if rng.random() < 0.4:     # a certain outcome, as in most CPT leaves
+        j, certain = int(rng.integers(size)), 1.0 if rng.random() < 0.7 else 1.0 - 1e-9
+        return tuple(certain if k == j else 0.0 for k in range(size))   # or nearly
+    p = rng.dirichlet(np.ones(size))
+    p[rng.random(size) < 0.3] = 0.0           # impossible outcomes
+    if not p.any():
+        p[0] = 1.0
+    return tuple(float(x) for x in p / p.sum())
+
+
+def with_leaves(forest: Forest, root: Node, values: dict[Node, float]) -> Node:
+    """``root`` with each leaf replaced by ``values[leaf]`` (rebuilt, so it may shrink)."""
+    if root.key == LEAF_KEY:
+        return forest.leaf(values[root])
+    return forest.node(root.key, [with_leaves(forest, k, values) for k in root.kids])
+
+
+def plain_expectation(forest: Forest, dist: Node, kids: list[Node]) -> Node:
+    def expect(d, *values):
+        total = 0.0
+        for p, v in zip(d, values, strict=True):
+            if p:
+                total += p * v
+        return total
+
+    return forest.apply(expect, [dist, *kids])
+
+
+def model(seed: int) -> tuple[Forest, np.random.Generator, list[Node], list[int]]:
+    """A forest of 3-4 variables; one CPT per variable over the current state."""
+    rng = np.random.default_rng(seed)
+    variables = [Variable(f"x{i}", tuple(range(int(rng.integers(2, 4)))))
+                 for i in range(int(rng.integers(3, 5)))]
+    forest = Forest(variables)
+    now = list(range(forest.n, 2 * forest.n))
+    cpts = [random_node(forest, rng, now, lambda i=i: distribution(rng, forest.sizes[i]), 3)
+            for i in range(forest.n)]
+    return forest, rng, cpts, now
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_expectation_is_the_plain_merge_of_every_child(seed):
+    forest, rng, cpts, now = model(seed)
+    for i, cpt in enumerate(cpts):
+        kids = [random_node(forest, rng, now, lambda: float(rng.integers(-5, 6)) / 7, 4)
+                for _ in range(forest.sizes[i])]
+        table: dict = {}
+        fast = forest.expectation(cpt, kids, table)
+        assert fast is plain_expectation(forest, cpt, kids)
+        assert forest.expectation(cpt, kids, table) is fast        # from the table
+        assert forest.expectation(cpt, kids) is fast                # without one
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 2**32 - 1))
+def test_a_replayed_regress_is_the_node_of_the_regress(seed):
+    forest, rng, cpts, now = model(seed)
+    n = forest.n
+    shared: dict = {}
+
+    def backup(V: Node) -> Node:      # 0.5 + 0.9 * E[V(s')], as one sweep of SVI does
+        future = forest.regress(forest.prime(V), cpts.__getitem__, shared)
+        return forest.apply(lambda v: 0.5 + 0.9 * v, [future])
+
+    def plain(V: Node) -> Node:
+        memo: dict = {}
+
+        def rec(nd: Node) -> Node:
+            if nd.key >= n:
+                return nd
+            if nd not in memo:
+                memo[nd] = plain_expectation(forest, cpts[nd.key], [rec(k) for k in nd.kids])
+            return memo[nd]
+
+        return forest.apply(lambda v: 0.5 + 0.9 * v, [rec(forest.prime(V))])
+
+    sweep = forest.compiled(backup)
+    shape = random_node(forest, rng, now, lambda: float(rng.normal()), 4)
+    leaves = [nd for nd in forest.reachable(shape) if nd.key == LEAF_KEY]
+    for k in range(8):
+        values = {nd: float(rng.normal()) for nd in leaves}   # the same shape, other values
+        if k in (5, 6):                                       # two equal leaves: another shape
+            values[leaves[0]] = values[leaves[-1]] = 0.25
+        V = with_leaves(forest, shape, values)
+        assert sweep(V) is plain(V), k
