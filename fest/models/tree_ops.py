@@ -42,10 +42,13 @@ from typing import Any
 from fest.errors import InvalidModelError
 from fest.models.tree import Tree, Variable
 
-__all__ = ["LEAF_KEY", "Forest", "Node", "digits_of"]
+__all__ = ["LEAF_KEY", "TABLE_LIMIT", "Forest", "Node", "digits_of"]
 
 #: The order key of a leaf: after every variable.
 LEAF_KEY = 1 << 30
+#: A computed table given to :meth:`Forest.apply` is emptied when a call finds it this
+#: full, so that memory stays bounded; results are the same nodes either way.
+TABLE_LIMIT = 1 << 18
 
 
 class Node:
@@ -186,13 +189,19 @@ class Forest:
             The memo, kept by the caller to share results between calls with the same
             ``fn`` (a computed table, as decision-diagram packages keep one per operator):
             it maps a tuple of subtrees to the tree of ``fn`` on them. Only ever pass one
-            dict to calls whose ``fn`` computes the same function.
+            dict to calls whose ``fn`` computes the same function. A call that finds it
+            holding :data:`TABLE_LIMIT` entries empties it first.
         known : callable (tuple of Node) -> Node or None, optional
             A terminal case: the result for these subtrees when it is known without going
             down to the leaves (such as ``x * 0 = 0``), else None. It must return the
             tree that recursion would build.
         """
-        memo: dict[tuple[Node, ...], Node] = {} if cache is None else cache
+        if cache is None:
+            memo: dict[tuple[Node, ...], Node] = {}
+        else:
+            memo = cache
+            if len(memo) >= TABLE_LIMIT:     # a cache: clearing it changes no result
+                memo.clear()
         sizes, leaf, node = self.sizes, self.leaf, self.node
         recording = self._recording
 
@@ -340,23 +349,34 @@ class Forest:
         and the same floats, as merging every child down to the leaves.
         ``cache`` is a computed table shared by calls (see :meth:`apply`).
         """
-        def known(ns: tuple[Node, ...]) -> Node | None:
-            first = ns[0]
-            if first.key != LEAF_KEY:
-                return None
-            live = [(p, kid) for p, kid in zip(first.data, ns[1:], strict=True) if p]
-            if not live:
-                return self.leaf(0.0)
-            if len(live) == 1 and live[0][0] == 1.0:
-                return live[0][1]          # 0.0 + 1.0 * v is v
-            weights = tuple(p for p, _ in live)
-            found = self._sums.get(weights)
-            if found is None:
-                found = self._sums[weights] = (
-                    lambda *values: _expect(weights, *values), {})
-            return self.apply(found[0], [kid for _, kid in live], cache=found[1])
+        args = (dist, *kids)
+        if cache is not None:
+            found = cache.get(args)
+            if found is not None:
+                return found
+        if dist.key == LEAF_KEY:       # the distribution is known at the root already
+            out = self._weighted(args)
+            if cache is not None:
+                cache[args] = out
+            return out
+        return self.apply(_expect, args, cache=cache, known=self._weighted)
 
-        return self.apply(_expect, [dist, *kids], cache=cache, known=known)
+    def _weighted(self, ns: tuple[Node, ...]) -> Node | None:
+        """The terminal case of :meth:`expectation`: ``ns[0]`` a leaf ``(p_j)``, ``ns[1:]``
+        the children; None while ``ns[0]`` still tests a variable."""
+        first = ns[0]
+        if first.key != LEAF_KEY:
+            return None
+        live = [(p, kid) for p, kid in zip(first.data, ns[1:], strict=True) if p]
+        if not live:
+            return self.leaf(0.0)
+        if len(live) == 1 and live[0][0] == 1.0:
+            return live[0][1]          # 0.0 + 1.0 * v is v
+        weights = tuple(p for p, _ in live)
+        found = self._sums.get(weights)
+        if found is None:
+            found = self._sums[weights] = (lambda *values: _expect(weights, *values), {})
+        return self.apply(found[0], [kid for _, kid in live], cache=found[1])
 
     # -- replaying the leaf arithmetic -----------------------------------------------
     def compiled(self, fn: Callable[[Node], Node]) -> Callable[[Node], Node]:
