@@ -137,14 +137,20 @@ class FactoredMDP:
     metadata : mapping, optional
         Facts about the model that are not part of it (e.g. the ``tolerance`` of a SPUDD
         file), kept read-only as :attr:`metadata`.
+    tolerance : float, optional
+        How close to optimal a solution must be, when the model's source says so (a SPUDD
+        file's ``tolerance``): kept as :attr:`tolerance` (default None: not said).
+        :func:`fest.models.sdp.structured_value_iteration` derives its stopping threshold
+        from it (docs/ambiguities.md#spudd-stopping).
 
     Raises
     ------
     InvalidModelError
         If a variable or action repeats, an action lacks a DBN or reward tree, a tree
         tests a variable that is not one of ``variables``, a CPT leaf is not a
-        distribution, a reward leaf is not a number, gamma is outside [0, 1], or the
-        initial distribution is not a distribution over valid non-terminal states.
+        distribution, a reward leaf is not a number, gamma is outside [0, 1], the
+        tolerance is not a number > 0, or the initial distribution is not a distribution
+        over valid non-terminal states.
     UnknownNameError
         If a DBN or reward names an unknown action or variable.
 
@@ -172,8 +178,13 @@ class FactoredMDP:
                  initial: Sequence[tuple[Sequence[int], float]]
                  | Callable[[], Sequence[tuple[Sequence[int], float]]],
                  valid: Callable[[Obs], bool] | Tree | None = None,
-                 metadata: Mapping[str, Any] | None = None) -> None:
+                 metadata: Mapping[str, Any] | None = None,
+                 tolerance: float | None = None) -> None:
         self.metadata = types.MappingProxyType(dict(metadata or {}))
+        if tolerance is not None and (not is_real(tolerance) or not math.isfinite(tolerance)
+                                      or tolerance <= 0):
+            raise InvalidModelError(f"tolerance must be a number > 0 or None, got {tolerance!r}")
+        self.tolerance = None if tolerance is None else float(tolerance)
         self.variables = tuple(variables)
         for var in self.variables:
             if not isinstance(var, Variable):

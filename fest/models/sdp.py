@@ -366,7 +366,7 @@ def regress(tree: Tree, fmdp: FactoredMDP, action: int | str,
 
 
 # -- SVI and SPI ------------------------------------------------------------------------
-def structured_value_iteration(fmdp: FactoredMDP, theta: float = 1e-8,
+def structured_value_iteration(fmdp: FactoredMDP, theta: float | None = None,
                                max_iterations: int = 100_000, *,
                                terminal: Tree | None = None,
                                valid: Tree | None = None,
@@ -387,8 +387,11 @@ def structured_value_iteration(fmdp: FactoredMDP, theta: float = 1e-8,
     Parameters
     ----------
     fmdp : FactoredMDP
-    theta : float
-        Stopping threshold (> 0) on the largest change of one sweep.
+    theta : float, optional
+        Stopping threshold (> 0) on the largest change of one sweep. Default: SPUDD's
+        rule ``fmdp.tolerance * (1 - gamma) / (2 * gamma)`` when the model has a
+        tolerance (a SPUDD file, :func:`fest.models.spudd.read_spudd`; see Notes),
+        else ``1e-8``.
     max_iterations : int
         Sweeps allowed (``converged`` is then False).
     terminal : Tree, optional
@@ -410,7 +413,9 @@ def structured_value_iteration(fmdp: FactoredMDP, theta: float = 1e-8,
     Raises
     ------
     InvalidMDPError
-        If ``theta <= 0``, ``max_iterations < 1`` or a tolerance is out of range.
+        If ``theta <= 0``, ``max_iterations < 1`` or a tolerance is out of range, or
+        theta is not given, the model has a tolerance and ``gamma = 1`` (SPUDD's rule
+        needs ``gamma < 1``).
     InvalidModelError
         If ``fmdp`` is not a FactoredMDP, or no terminal tree is given and the model has
         none, or the terminal or valid tree tests the next state or has leaves that are
@@ -420,6 +425,24 @@ def structured_value_iteration(fmdp: FactoredMDP, theta: float = 1e-8,
     --------
     fest.models.dp.value_iteration : the same on the enumerated MDP (Alg. 2).
     structured_policy_iteration : SPI, policy iteration on trees.
+
+    Notes
+    -----
+    SPUDD's stopping rule (Hoey et al. 1999) for a model with a tolerance ``epsilon``:
+    stop when the Bellman error ``max_s |V_{n+1}(s) - V_n(s)|`` is at most
+    ``epsilon (1 - gamma) / (2 gamma)``. Then ``|V_{n+1} - V*| <= epsilon / 2`` everywhere
+    and the greedy policy is within ``epsilon`` of optimal (Puterman 1994, Thm. 6.3.1;
+    Williams & Baird 1993). At ``gamma = 0`` the first sweep is exact, and the rule stops
+    after it. docs/ambiguities.md#spudd-stopping.
+
+    References
+    ----------
+    .. [1] C. Boutilier, R. Dearden, M. Goldszmidt, "Stochastic dynamic programming with
+       factored representations", Artificial Intelligence 121, 2000 (and IJCAI 1995).
+    .. [2] J. Hoey, R. St-Aubin, A. Hu, C. Boutilier, "SPUDD: Stochastic planning using
+       decision diagrams", UAI 1999.
+    .. [3] M. L. Puterman, *Markov Decision Processes*, Wiley 1994, Sec. 6.3.
+    .. [4] The thesis, Sec. 2.4.2 (structured methods, named without a listing).
 
     Examples
     --------
@@ -431,7 +454,8 @@ def structured_value_iteration(fmdp: FactoredMDP, theta: float = 1e-8,
     >>> [sol.policy.evaluate((i,), env.variables) for i in range(4)]
     [('a2',), ('a4',), ('a3',), ()]
     """
-    _check_solver(fmdp, theta, max_iterations)
+    theta = _stopping_threshold(fmdp, theta)
+    check_int("max_iterations", max_iterations, minimum=1, error=InvalidMDPError)
     backup = _Backup(fmdp, _terminal_of(fmdp, terminal), _valid_of(fmdp, valid),
                      _check_tolerance(tolerance))
     tie = _check_tie(tie_tolerance)
@@ -746,9 +770,31 @@ def _check_model(fmdp: Any) -> None:
 
 def _check_solver(fmdp: Any, theta: float, max_iterations: int) -> None:
     _check_model(fmdp)
+    _check_theta(theta)
+    check_int("max_iterations", max_iterations, minimum=1, error=InvalidMDPError)
+
+
+def _check_theta(theta: Any) -> float:
     if not is_real(theta) or not theta > 0 or not math.isfinite(theta):
         raise InvalidMDPError(f"theta must be a number > 0, got {theta!r}")
-    check_int("max_iterations", max_iterations, minimum=1, error=InvalidMDPError)
+    return theta
+
+
+def _stopping_threshold(fmdp: Any, theta: float | None) -> float:
+    """SVI's threshold: ``theta`` if given, else SPUDD's rule on ``fmdp.tolerance``, else 1e-8.
+
+    At ``gamma = 0`` the first sweep is exact and the rule is ``inf``: stop after it.
+    """
+    _check_model(fmdp)
+    if theta is not None:
+        return _check_theta(theta)
+    if fmdp.tolerance is None:
+        return 1e-8
+    gamma = fmdp.gamma
+    if gamma == 1:
+        raise InvalidMDPError("SPUDD's stopping rule tolerance * (1 - gamma) / (2 gamma) is 0 "
+                              "at gamma = 1: give theta=")
+    return math.inf if gamma == 0 else fmdp.tolerance * (1 - gamma) / (2 * gamma)
 
 
 def _check_tolerance(tolerance: float) -> float:

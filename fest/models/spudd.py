@@ -24,6 +24,8 @@ value); ``[* TREE ...]`` and ``[+ TREE ...]`` multiply and add trees.
 Semantics (SPUDD's): the reward is a function of the current state, the cost of the action
 is subtracted, there are no terminal states: ``R^a(s) = reward(s) - cost_a(s)``. The format
 has no start state; the model's start distribution is uniform over all states unless given.
+The file's ``tolerance`` is the precision asked of the solution; structured value iteration
+stops by SPUDD's rule on it (:func:`fest.models.sdp.structured_value_iteration`).
 Not supported (an ``InvalidModelError`` names them): observations and beliefs (POMDPs), a
 CPT that tests the primed value of another variable (a synchronic arc), a missing CPT.
 """
@@ -239,7 +241,12 @@ def read_spudd(text_or_path: str | os.PathLike,
     FactoredMDP
         Variables in declaration order with the declared value names; one DBN per action
         with reduced CPT trees; reward trees ``reward(s) - cost_a(s)`` at time t; no
-        terminal states; ``metadata`` holds ``tolerance`` and ``horizon`` when given.
+        terminal states (``terminal_tree`` is the leaf False, so that
+        :func:`~fest.models.sdp.structured_value_iteration` solves it as it is);
+        ``tolerance`` is the file's ``tolerance`` (None without one), by which
+        ``structured_value_iteration`` stops as SPUDD does
+        (docs/ambiguities.md#spudd-stopping); ``metadata`` holds ``tolerance`` and
+        ``horizon`` when given.
 
     Raises
     ------
@@ -258,6 +265,8 @@ def read_spudd(text_or_path: str | os.PathLike,
     ... discount 0.9  tolerance 0.01''')
     >>> m.transition((1,), 0), m.reward((0,), 1, (0,)), dict(m.metadata)
     ([((0,), 0.8), ((1,), 0.2)], 0.5, {'tolerance': 0.01})
+    >>> m.terminal_tree, m.tolerance
+    (Tree.leaf(False), 0.01)
     """
     if isinstance(text_or_path, os.PathLike) or (
             isinstance(text_or_path, str) and "\n" not in text_or_path
@@ -337,7 +346,8 @@ def read_spudd(text_or_path: str | os.PathLike,
         rewards[name] = model.tree(exprs, r)
     start = initial if initial is not None else (lambda: _uniform(variables))
     return FactoredMDP(variables, list(actions), dbns, rewards, gamma,
-                       terminal=lambda obs: False, initial=start, metadata=metadata)
+                       terminal=Tree.leaf(False), initial=start, metadata=metadata,
+                       tolerance=metadata.get("tolerance"))
 
 
 def _uniform(variables: list[Variable]) -> list[tuple[tuple[int, ...], float]]:

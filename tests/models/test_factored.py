@@ -202,6 +202,14 @@ def test_model_validation_errors():
         two_variable_mdp(rewards=Tree.node(other_a, {}, default=Tree.leaf(0.0)))
 
 
+def test_tolerance_is_kept_and_checked():
+    assert two_variable_mdp().tolerance is None
+    assert two_variable_mdp(tolerance=0.01).tolerance == 0.01
+    for bad in (0, -1.0, float("inf"), "0.1"):
+        with pytest.raises(InvalidModelError, match="tolerance must be a number > 0"):
+            two_variable_mdp(tolerance=bad)
+
+
 def test_state_and_action_errors_name_the_value():
     m = two_variable_mdp()
     with pytest.raises(InvalidStateError, match=r"B = 2 is outside 0\.\.1"):

@@ -175,9 +175,8 @@ def test_operations_refuse_bad_input():
         structured_value_iteration(env.fmdp, theta=0)
     with pytest.raises(InvalidModelError, match="expected a FactoredMDP"):
         structured_value_iteration(env.to_mdp())
-    spudd = read_spudd(coffee_spudd(1.0, 0.8, 0.9))
     with pytest.raises(InvalidModelError, match="give terminal= a Tree"):
-        structured_value_iteration(spudd)
+        structured_value_iteration(random_model(0)[0])    # terminal= a function
     HOC = env.variables[0]
     late = Tree.node(HOC, {False: Tree.leaf(False), True: Tree.leaf(True)}, time="t+1")
     with pytest.raises(InvalidModelError, match="tests \\['HOC'\\] at t\\+1"):
@@ -333,7 +332,7 @@ def test_distractors_give_the_same_trees_for_every_k():
 
 def test_spudd_coffee_solves_to_the_values_of_its_own_model():
     spudd = read_spudd(coffee_spudd(0.9, 0.8, 0.9))
-    sol = structured_value_iteration(spudd, terminal=Tree.leaf(False), theta=THETA)
+    sol = structured_value_iteration(spudd, theta=THETA)   # as read
     flat = value_iteration(spudd.to_mdp(), theta=THETA)
     bound = THETA * spudd.gamma / (1 - spudd.gamma)
     got = np.array([sol.value.evaluate(s, spudd.variables) for s in spudd.valid_states()])

@@ -1,14 +1,20 @@
-"""read_spudd: the SPUDD format into a FactoredMDP, checked on hand-worked models."""
+"""read_spudd: the SPUDD format into a FactoredMDP, checked on hand-worked models, and the
+published problems of the SPUDD distribution solved as published (SVI, SPI against flat value
+iteration on the enumerated model, SPUDD's stopping rule)."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import fest
-from fest.errors import InvalidModelError
-from fest.models.dp import value_iteration
+from fest.errors import InvalidMDPError, InvalidModelError
+from fest.models.dp import policy_evaluation, value_iteration
+from fest.models.sdp import structured_policy_iteration, structured_value_iteration
 from fest.models.spudd import read_spudd
+from fest.models.tree import Tree
 from tests.helpers.models import coffee_spudd
 
 
@@ -105,3 +111,79 @@ def test_truncated_text_and_wrong_input_are_errors():
         read_spudd(FEATURES[:FEATURES.index("endaction")])
     with pytest.raises(InvalidModelError, match="text or path"):
         read_spudd(42)
+
+
+# -- the published problems of the SPUDD distribution (data/fixtures/spudd) ------------------
+FIXTURES = Path(__file__).parents[2] / "data" / "fixtures" / "spudd"
+#: file: (variables, states, actions, tolerance); all have discount 0.9
+PUBLISHED = {"coffee.dat": (6, 64, 4, 0.1), "elev1.dat": (2, 15, 3, 0.01),
+             "elev2.dat": (5, 2560, 3, 0.01), "factory.dat": (14, 55296, 14, 0.1)}
+ENUMERATED = [pytest.param("coffee.dat"), pytest.param("elev1.dat"),
+              pytest.param("elev2.dat", marks=pytest.mark.slow)]
+
+
+def spudd_rule(m) -> float:
+    """SPUDD's threshold on the Bellman error: tolerance (1 - gamma) / (2 gamma)."""
+    return m.tolerance * (1 - m.gamma) / (2 * m.gamma)
+
+
+def tree_values(tree, m) -> np.ndarray:
+    return np.array([tree.evaluate(s, m.variables) for s in m.valid_states()])
+
+
+@pytest.mark.parametrize("name", sorted(PUBLISHED))
+def test_published_problems_read_as_published(name):
+    m = read_spudd(FIXTURES / name)
+    n_variables, n_states, n_actions, tolerance = PUBLISHED[name]
+    assert (len(m.variables), m.n_combinations(), len(m.actions)) == (n_variables, n_states,
+                                                                       n_actions)
+    assert m.gamma == 0.9 and m.tolerance == tolerance == m.metadata["tolerance"]
+    assert m.terminal_tree == Tree.leaf(False) and m.valid_tree == Tree.leaf(True)
+
+
+@pytest.mark.parametrize("name", ENUMERATED)
+def test_svi_and_spi_equal_flat_value_iteration_on_published_problems(name):
+    m = read_spudd(FIXTURES / name)
+    flat = value_iteration(m.to_mdp(), theta=1e-12)
+    svi = structured_value_iteration(m, theta=1e-10)          # within 9e-10 of V*
+    spi = structured_policy_iteration(m)
+    assert svi.converged and spi.converged
+    np.testing.assert_allclose(tree_values(svi.value, m), flat.values, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(tree_values(spi.value, m), flat.values, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", ENUMERATED)
+def test_svi_on_a_published_file_stops_by_spudds_rule(name):
+    """Without theta, SVI stops at the first Bellman error <= tolerance (1 - g) / (2 g): the
+    sweep at which flat value iteration with that theta stops, with its values; those are
+    within tolerance / 2 of V*, and the greedy policy within tolerance of optimal."""
+    m = read_spudd(FIXTURES / name)
+    mdp, rule = m.to_mdp(), spudd_rule(m)
+    sol = structured_value_iteration(m)
+    assert sol.converged and sol.deltas[-1] <= rule < min(sol.deltas[:-1])
+    flat = value_iteration(mdp, theta=rule)
+    assert sol.iterations == flat.iterations
+    V = tree_values(sol.value, m)
+    np.testing.assert_allclose(V, flat.values, rtol=0, atol=1e-9)
+    V_star = value_iteration(mdp, theta=1e-12).values
+    assert np.abs(V - V_star).max() <= m.tolerance / 2
+    greedy = np.array([m.actions.index(sol.policy.evaluate(s, m.variables)[0])
+                       for s in m.valid_states()])
+    loss = V_star - policy_evaluation(mdp, greedy)
+    assert -1e-9 <= loss.min() and loss.max() <= m.tolerance
+    # a given theta is used as it is
+    finer = structured_value_iteration(m, theta=rule / 100)
+    assert finer.deltas[-1] <= rule / 100 and finer.iterations > sol.iterations
+
+
+def test_spudds_rule_needs_gamma_below_one_and_is_one_sweep_at_gamma_zero():
+    text = (FIXTURES / "elev1.dat").read_text()
+    with pytest.raises(InvalidMDPError, match="0 at gamma = 1: give theta="):
+        structured_value_iteration(read_spudd(text.replace("discount 0.9", "discount 1.0")))
+    undiscounted = read_spudd(text.replace("discount 0.9", "discount 1.0"))
+    assert structured_value_iteration(undiscounted, theta=1e-3, max_iterations=50).iterations
+    myopic = read_spudd(text.replace("discount 0.9", "discount 0.0"))
+    sol = structured_value_iteration(myopic)
+    flat = value_iteration(myopic.to_mdp(), theta=1e-12)
+    assert sol.iterations == 1
+    np.testing.assert_allclose(tree_values(sol.value, myopic), flat.values, rtol=0, atol=1e-12)
