@@ -187,3 +187,79 @@ def test_spudds_rule_needs_gamma_below_one_and_is_one_sweep_at_gamma_zero():
     flat = value_iteration(myopic.to_mdp(), theta=1e-12)
     assert sol.iterations == 1
     np.testing.assert_allclose(tree_values(sol.value, myopic), flat.values, rtol=0, atol=1e-12)
+
+
+# -- the factory: 55 296 states, too many for the dense enumerated model ----------------------
+def on_every_state(tree, variables, states: np.ndarray, leaf) -> list:
+    """``leaf(data)`` of the leaf each row of ``states`` (value indices) reaches in ``tree``."""
+    column = {var.name: i for i, var in enumerate(variables)}
+    out: list = [None] * len(states)
+
+    def rec(t, rows: np.ndarray) -> None:
+        if t.is_leaf:
+            value = leaf(t.data)
+            for r in rows:
+                out[r] = value
+            return
+        assert t.time == "t"
+        at = states[rows, column[t.variable.name]]
+        for j, v in enumerate(t.variable.values):
+            rec(t.child(v), rows[at == j])
+
+    rec(tree, np.arange(len(states)))
+    return out
+
+
+def sparse_model(m):
+    """Every state (value indices, the last variable fastest), and per action the sparse
+    matrix ``P[s, s'] = prod_i P(x_i' | s)`` and the reward vector, from the DBNs as read."""
+    import scipy.sparse
+
+    dims = [len(var) for var in m.variables]
+    states = np.array(np.unravel_index(np.arange(int(np.prod(dims))), dims)).T
+    strides = [int(np.prod(dims[i + 1:])) for i in range(len(dims))]
+    matrices, rewards = [], []
+    for a in range(len(m.actions)):
+        rows, cols, probs = np.arange(len(states)), np.zeros(len(states), int), np.ones(len(states))
+        for i, var in enumerate(m.variables):
+            tree = m.dbns[a].cpts.get(var.name)
+            if tree is None:        # the variable keeps its value
+                P = np.eye(dims[i])[states[:, i]]
+            else:
+                P = np.array(on_every_state(tree, m.variables, states,
+                                            lambda d, var=var: [d.get(v, 0.0) for v in var.values]))
+            parts = [(rows[keep], cols[keep] + j * strides[i], probs[keep] * P[rows[keep], j])
+                     for j in range(dims[i]) if (keep := P[rows, j] > 0).any()]
+            rows, cols, probs = (np.concatenate(x) for x in zip(*parts, strict=True))
+        matrices.append(scipy.sparse.csr_matrix((probs, (rows, cols)), shape=(len(states),) * 2))
+        rewards.append(np.array(on_every_state(m.rewards[a], m.variables, states, float)))
+    return states, matrices, rewards
+
+
+@pytest.mark.slow
+def test_factory_svi_sweeps_are_flat_value_iteration_sweeps():
+    """The factory's first sweeps, sweep for sweep, against value iteration on a sparse
+    enumeration of the file (every state, every action): the same Bellman errors and values
+    within 1e-9. (Solving it to SPUDD's rule takes over a minute on 2 cores.)"""
+    m = read_spudd(FIXTURES / "factory.dat")
+    states, matrices, rewards = sparse_model(m)
+    index = {tuple(s): k for k, s in enumerate(states.tolist())}
+    for k in np.random.default_rng(0).integers(0, len(states), 20):   # the reference itself
+        for a, P in enumerate(matrices):
+            row = P.getrow(k)
+            assert dict(zip(row.indices.tolist(), row.data.tolist(), strict=True)) == \
+                pytest.approx({index[s]: p for s, p in m.transition(tuple(states[k]), a)})
+            s = tuple(states[k].tolist())
+            assert rewards[a][k] == pytest.approx(m.reward(s, a, s))
+    sweeps = 6
+    V, deltas = np.zeros(len(states)), []
+    for _ in range(sweeps):
+        new = np.max([r + m.gamma * (P @ V) for P, r in zip(matrices, rewards, strict=True)],
+                     axis=0)
+        deltas.append(np.abs(new - V).max())
+        V = new
+    sol = structured_value_iteration(m, max_iterations=sweeps)
+    assert not sol.converged and sol.iterations == sweeps
+    np.testing.assert_allclose(sol.deltas, deltas, rtol=0, atol=1e-9)
+    got = np.array([sol.value.evaluate(tuple(s), m.variables) for s in states.tolist()])
+    np.testing.assert_allclose(got, V, rtol=0, atol=1e-9)
