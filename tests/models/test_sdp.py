@@ -4,9 +4,9 @@
   ``R_a + gamma * prime(V)`` equals ``sum_s' P(s' | s, a) (R + gamma V(s'))`` computed from
   ``transition()`` on every valid state (a hypothesis property).
 - Merge, argmax_merge and Simplify equal the leafwise operation on every state.
-- SVI equals flat value iteration on every valid state of six domains, within
-  ``theta * gamma / (1 - gamma)``, and its greedy actions are flat argmax actions; SPI equals
-  policy iteration.
+- SVI makes the sweeps of flat value iteration on every domain (the same count and Bellman
+  errors, values within 1e-9 on every valid state), and its greedy actions are flat argmax
+  actions; SPI equals policy iteration within 1e-9.
 - Distractors: the value and policy trees are the same for k = 0 .. 128 and never test a
   distractor; the leaves are never fewer than the distinct values of V*.
 - The SPUDD form of coffee solves to the values of its own enumerated model.
@@ -41,6 +41,10 @@ DOMAINS = [("example", {}), ("coffee", {}), ("room", {}), ("taxi", {}), ("taxi-l
            ("distractors", {"k": 2})]
 IDS = [name if not opts else f"{name}-k{opts['k']}" for name, opts in DOMAINS]
 THETA = 1e-8
+
+
+def test_every_domain_is_compared():
+    assert {name for name, _ in DOMAINS} == set(fest.domains.DOMAINS)
 
 
 # -- random trees and models ---------------------------------------------------------------
@@ -219,9 +223,10 @@ def test_svi_equals_value_iteration_on_every_valid_state(name, options):
     mdp = env.to_mdp()
     flat = value_iteration(mdp, theta=THETA)
     sol = structured_value_iteration(env.fmdp, theta=THETA)
-    assert sol.converged and sol.iterations == len(sol.deltas) >= flat.iterations
-    bound = THETA * mdp.gamma / (1 - mdp.gamma)
-    np.testing.assert_allclose(tree_values(sol.value, env), flat.values, rtol=0, atol=bound)
+    # the sweeps of flat value iteration from V = 0: the same count, errors and values
+    assert sol.converged and sol.iterations == len(sol.deltas) == flat.iterations
+    np.testing.assert_allclose(sol.deltas, flat.deltas, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(tree_values(sol.value, env), flat.values, rtol=0, atol=1e-9)
     best = flat_best(mdp, flat.values, 1e-6)
     for i, s in enumerate(env.valid_states()):
         acts = sol.policy.evaluate(s, env.variables)
@@ -240,9 +245,9 @@ def test_spi_equals_policy_iteration(name, options):
     env = fest.make(name, **options)
     mdp = env.to_mdp()
     flat = policy_iteration(mdp)
-    sol = structured_policy_iteration(env.fmdp)
+    sol = structured_policy_iteration(env.fmdp, theta=1e-12)
     assert sol.converged
-    np.testing.assert_allclose(tree_values(sol.value, env), flat.values, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(tree_values(sol.value, env), flat.values, rtol=0, atol=1e-9)
     best = flat_best(mdp, flat.values, 1e-6)
     for i, s in enumerate(env.valid_states()):
         acts = sol.policy.evaluate(s, env.variables)
