@@ -2,7 +2,8 @@
 
 - Forest.expectation (only the outcomes of positive probability are merged further, a
   certain outcome is its subtree) is the plain merge of every child with the expectation.
-- Computed tables shared between calls change no result.
+- Computed tables shared between calls change no result, also when they are emptied on
+  reaching their limit (a tiny limit) in the middle of a solve.
 - Forest.compiled (a recording of the leaf computations, replayed for a tree of a shape
   seen before) returns the very node of the computation it replays, on random trees of one
   shape with random leaves, also when leaves become equal (then the shape changes).
@@ -10,10 +11,14 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from fest.models import tree_ops
 from fest.models.tree import Variable
 from fest.models.tree_ops import LEAF_KEY, Forest, Node
 
@@ -116,3 +121,22 @@ def test_a_replayed_regress_is_the_node_of_the_regress(seed):
             values[leaves[0]] = values[leaves[-1]] = 0.25
         V = with_leaves(forest, shape, values)
         assert sweep(V) is plain(V), k
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.integers(1, 8))
+def test_tables_emptied_when_full_change_no_node(seed, limit):
+    forest, rng, cpts, now = model(seed)
+    trees = [random_node(forest, rng, now, lambda: float(rng.integers(-5, 6)) / 7, 4)
+             for _ in range(6)]
+    plain = [forest.regress(forest.prime(V), cpts.__getitem__) for V in trees]
+    sums = [forest.apply(lambda x, y: x + y, [x, y]) for x, y in itertools.pairwise(trees)]
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setattr(tree_ops, "TABLE_LIMIT", limit)
+        expected: dict = {}
+        added: dict = {}
+        for _ in range(2):                       # the second pass reads the tables
+            for V, want in zip(trees, plain, strict=True):
+                assert forest.regress(forest.prime(V), cpts.__getitem__, expected) is want
+            for (x, y), want in zip(itertools.pairwise(trees), sums, strict=True):
+                assert forest.apply(lambda a, b: a + b, [x, y], cache=added) is want
