@@ -597,8 +597,7 @@ class _Backup:
             var, forest = self.fmdp.variables[i], self.forest
             tree = self.fmdp.dbns[a].cpts.get(var.name)
             if tree is None:          # no CPT: the variable keeps its value
-                one_hot = [tuple(float(j == k) for k in range(len(var))) for j in range(len(var))]
-                found = forest.node(forest.n + i, [forest.leaf(p) for p in one_hot])
+                found = forest.kept(i)
             else:
                 found = forest.from_tree(tree, lambda d, var=var: tuple(
                     float(d.get(v, 0.0)) for v in var.values))

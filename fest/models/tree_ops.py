@@ -107,6 +107,7 @@ class Forest:
         # the weighted sums of :meth:`expectation`, by weights: their function and table
         self._sums: dict[tuple[float, ...], tuple[Callable[..., float], dict]] = {}
         self._lazies: dict[tuple, _Lazy] = {}     # leaf computations of :meth:`compiled`
+        self._kept: dict[int, Node] = {}           # the CPTs of :meth:`kept`, by variable
         self._recording = False
         self._uid = 0
 
@@ -345,8 +346,9 @@ class Forest:
         """The tree of ``sum_j p_j(s) kids[j](s)``, where ``dist`` has the leaves ``(p_j)``.
 
         Once the path fixes the distribution, only the outcomes of positive probability
-        are merged further, and a certain outcome is its subtree itself: the same tree,
-        and the same floats, as merging every child down to the leaves.
+        are merged further, and a certain outcome is its subtree itself; the distribution
+        of a variable that keeps its value (:meth:`kept`) is a :meth:`branch` on it: the
+        same tree, and the same floats, as merging every child down to the leaves.
         ``cache`` is a computed table shared by calls (see :meth:`apply`).
         """
         args = (dist, *kids)
@@ -356,10 +358,25 @@ class Forest:
                 return found
         if dist.key == LEAF_KEY:       # the distribution is known at the root already
             out = self._weighted(args)
-            if cache is not None:
-                cache[args] = out
-            return out
-        return self.apply(_expect, args, cache=cache, known=self._weighted)
+        elif dist.key >= self.n and dist is self.kept(dist.key - self.n):   # kids[j] at x_i = j
+            out = self.branch(dist.key, kids)
+        else:
+            return self.apply(_expect, args, cache=cache, known=self._weighted)
+        if cache is not None:
+            cache[args] = out
+        return out
+
+    def kept(self, i: int) -> Node:
+        """The CPT of variable ``i`` when it keeps its value: ``P(x_i' = j | s) = [x_i = j]``.
+
+        :meth:`expectation` with this distribution is :meth:`branch` on ``x_i``.
+        """
+        found = self._kept.get(i)
+        if found is None:
+            size = self.sizes[i]
+            found = self._kept[i] = self.node(self.n + i, [
+                self.leaf(tuple(float(j == k) for k in range(size))) for j in range(size)])
+        return found
 
     def _weighted(self, ns: tuple[Node, ...]) -> Node | None:
         """The terminal case of :meth:`expectation`: ``ns[0]`` a leaf ``(p_j)``, ``ns[1:]``

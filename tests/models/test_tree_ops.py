@@ -1,7 +1,8 @@
 """The fast paths of tree_ops give the nodes of the plain recursion, float for float.
 
 - Forest.expectation (only the outcomes of positive probability are merged further, a
-  certain outcome is its subtree) is the plain merge of every child with the expectation.
+  certain outcome is its subtree, a kept value is a branch) is the plain merge of every
+  child with the expectation.
 - Computed tables shared between calls change no result, also when they are emptied on
   reaching their limit (a tiny limit) in the middle of a solve.
 - Forest.compiled (a recording of the leaf computations, replayed for a tree of a shape
@@ -87,6 +88,12 @@ def test_expectation_is_the_plain_merge_of_every_child(seed):
         assert fast is plain_expectation(forest, cpt, kids)
         assert forest.expectation(cpt, kids, table) is fast        # from the table
         assert forest.expectation(cpt, kids) is fast                # without one
+        # a variable that keeps its value, or takes that of another of as many values
+        for k in range(forest.n):
+            if forest.sizes[k] == forest.sizes[i]:
+                kept = forest.kept(k)
+                assert forest.expectation(kept, kids, table) is \
+                    plain_expectation(forest, kept, kids)
 
 
 @settings(max_examples=60, deadline=None)
