@@ -361,7 +361,7 @@ def regress(tree: Tree, fmdp: FactoredMDP, action: int | str,
     a = _action_index(fmdp, action)
     backup = _Backup(fmdp, Tree.leaf(False), Tree.leaf(True), _check_tolerance(tolerance))
     forest = backup.forest
-    node = forest.regress(forest.from_tree(tree, _number), lambda i: backup.cpt(a, i))
+    node = forest.regress(forest.from_tree(tree, _number), backup.cpts(a))
     return forest.to_tree(node)
 
 
@@ -583,12 +583,20 @@ class _Backup:
                                      [forest.from_tree(terminal, _bool),
                                       forest.from_tree(valid, _bool)])
         self._cpts: dict[tuple[int, int], Node] = {}
+        self._cpt_lists: dict[int, Callable[[int], Node]] = {}
         self._rewards: dict[int, Node] = {}
         # computed tables (tree_ops.Forest.apply): one per operation, shared by every action
         # and sweep of this solve
         self._expected: dict[tuple[Node, ...], Node] = {}
         self._backed_up: dict[tuple[Node, ...], Node] = {}
         self._best_backed_up: dict[tuple[Node, ...], Node] = {}
+
+    def cpts(self, a: int) -> Callable[[int], Node]:
+        """``i -> cpt(a, i)`` for :meth:`Forest.regress`, as a lookup in a list."""
+        found = self._cpt_lists.get(a)
+        if found is None:
+            found = self._cpt_lists[a] = [self.cpt(a, i) for i in range(self.forest.n)].__getitem__
+        return found
 
     def cpt(self, a: int, i: int) -> Node:
         """The ordered CPT of variable ``i`` under action ``a``: leaves are probability tuples."""
@@ -610,7 +618,7 @@ class _Backup:
         if found is None:
             forest = self.forest
             tree = forest.from_tree(self.fmdp.rewards[a], _number)
-            found = self._rewards[a] = forest.regress(tree, lambda i: self.cpt(a, i))
+            found = self._rewards[a] = forest.regress(tree, self.cpts(a))
         return found
 
     def q(self, a: int, Vp: Node) -> Node:
@@ -620,7 +628,7 @@ class _Backup:
         ``gamma V'``: the same function as regressing their merge (docs/ambiguities.md#sdp).
         """
         forest = self.forest
-        future = forest.regress(Vp, lambda i: self.cpt(a, i), self._expected)
+        future = forest.regress(Vp, self.cpts(a), self._expected)
         return forest.apply(self._backup, [self.mask, self.reward(a), future],
                             cache=self._backed_up)
 
@@ -632,8 +640,7 @@ class _Backup:
         of the trees of :meth:`q`, leaf for leaf.
         """
         forest, actions = self.forest, range(len(self.fmdp.actions))
-        futures = [forest.regress(Vp, lambda i, a=a: self.cpt(a, i), self._expected)
-                   for a in actions]
+        futures = [forest.regress(Vp, self.cpts(a), self._expected) for a in actions]
         parts = [self.mask, *(x for a in actions for x in (self.reward(a), futures[a]))]
         return forest.apply(self._best_backup, parts, cache=self._best_backed_up)
 
