@@ -51,7 +51,7 @@ from fest.checks import check_int, is_real
 from fest.errors import InvalidMDPError, InvalidModelError, UnknownNameError
 from fest.models.factored import FactoredMDP
 from fest.models.tree import Tree, Variable
-from fest.models.tree_ops import Forest, Node, digits_of
+from fest.models.tree_ops import LEAF_KEY, Forest, Node, digits_of
 
 __all__ = [
     "LEAF_TOLERANCE",
@@ -361,12 +361,12 @@ def regress(tree: Tree, fmdp: FactoredMDP, action: int | str,
     a = _action_index(fmdp, action)
     backup = _Backup(fmdp, Tree.leaf(False), Tree.leaf(True), _check_tolerance(tolerance))
     forest = backup.forest
-    node = forest.regress(forest.from_tree(tree, _number), lambda i: backup.cpt(a, i))
+    node = forest.regress(forest.from_tree(tree, _number), backup.cpts(a))
     return forest.to_tree(node)
 
 
 # -- SVI and SPI ------------------------------------------------------------------------
-def structured_value_iteration(fmdp: FactoredMDP, theta: float = 1e-8,
+def structured_value_iteration(fmdp: FactoredMDP, theta: float | None = None,
                                max_iterations: int = 100_000, *,
                                terminal: Tree | None = None,
                                valid: Tree | None = None,
@@ -387,8 +387,11 @@ def structured_value_iteration(fmdp: FactoredMDP, theta: float = 1e-8,
     Parameters
     ----------
     fmdp : FactoredMDP
-    theta : float
-        Stopping threshold (> 0) on the largest change of one sweep.
+    theta : float, optional
+        Stopping threshold (> 0) on the largest change of one sweep. Default: SPUDD's
+        rule ``fmdp.tolerance * (1 - gamma) / (2 * gamma)`` when the model has a
+        tolerance (a SPUDD file, :func:`fest.models.spudd.read_spudd`; see Notes),
+        else ``1e-8``.
     max_iterations : int
         Sweeps allowed (``converged`` is then False).
     terminal : Tree, optional
@@ -410,7 +413,9 @@ def structured_value_iteration(fmdp: FactoredMDP, theta: float = 1e-8,
     Raises
     ------
     InvalidMDPError
-        If ``theta <= 0``, ``max_iterations < 1`` or a tolerance is out of range.
+        If ``theta <= 0``, ``max_iterations < 1`` or a tolerance is out of range, or
+        theta is not given, the model has a tolerance and ``gamma = 1`` (SPUDD's rule
+        needs ``gamma < 1``).
     InvalidModelError
         If ``fmdp`` is not a FactoredMDP, or no terminal tree is given and the model has
         none, or the terminal or valid tree tests the next state or has leaves that are
@@ -420,6 +425,24 @@ def structured_value_iteration(fmdp: FactoredMDP, theta: float = 1e-8,
     --------
     fest.models.dp.value_iteration : the same on the enumerated MDP (Alg. 2).
     structured_policy_iteration : SPI, policy iteration on trees.
+
+    Notes
+    -----
+    SPUDD's stopping rule (Hoey et al. 1999) for a model with a tolerance ``epsilon``:
+    stop when the Bellman error ``max_s |V_{n+1}(s) - V_n(s)|`` is at most
+    ``epsilon (1 - gamma) / (2 gamma)``. Then ``|V_{n+1} - V*| <= epsilon / 2`` everywhere
+    and the greedy policy is within ``epsilon`` of optimal (Puterman 1994, Thm. 6.3.1;
+    Williams & Baird 1993). At ``gamma = 0`` the first sweep is exact, and the rule stops
+    after it. docs/ambiguities.md#spudd-stopping.
+
+    References
+    ----------
+    .. [1] C. Boutilier, R. Dearden, M. Goldszmidt, "Stochastic dynamic programming with
+       factored representations", Artificial Intelligence 121, 2000 (and IJCAI 1995).
+    .. [2] J. Hoey, R. St-Aubin, A. Hu, C. Boutilier, "SPUDD: Stochastic planning using
+       decision diagrams", UAI 1999.
+    .. [3] M. L. Puterman, *Markov Decision Processes*, Wiley 1994, Sec. 6.3.
+    .. [4] The thesis, Sec. 2.4.2 (structured methods, named without a listing).
 
     Examples
     --------
@@ -431,7 +454,8 @@ def structured_value_iteration(fmdp: FactoredMDP, theta: float = 1e-8,
     >>> [sol.policy.evaluate((i,), env.variables) for i in range(4)]
     [('a2',), ('a4',), ('a3',), ()]
     """
-    _check_solver(fmdp, theta, max_iterations)
+    theta = _stopping_threshold(fmdp, theta)
+    check_int("max_iterations", max_iterations, minimum=1, error=InvalidMDPError)
     backup = _Backup(fmdp, _terminal_of(fmdp, terminal), _valid_of(fmdp, valid),
                      _check_tolerance(tolerance))
     tie = _check_tie(tie_tolerance)
@@ -439,10 +463,9 @@ def structured_value_iteration(fmdp: FactoredMDP, theta: float = 1e-8,
     V = forest.leaf(0.0)
     deltas: list[float] = []
     converged = False
-    actions = range(len(fmdp.actions))
+    sweep = forest.compiled(lambda V: backup.best(forest.prime(V)))
     for _ in range(max_iterations):
-        Vp = forest.prime(V)
-        new = forest.apply(lambda *q: max(q), [backup.q(a, Vp) for a in actions])
+        new = sweep(V)
         delta = backup.max_difference(new, V)
         V = new
         deltas.append(delta)
@@ -514,11 +537,16 @@ def structured_policy_iteration(fmdp: FactoredMDP, theta: float = 1e-10,
     for rounds in range(1, max_iterations + 1):
         used = sorted(set(forest.leaf_data(pi)))
         where = {a: k for k, a in enumerate(used)}
+
+        def evaluate(V: Node, pi: Node = pi, where: dict[int, int] = where) -> Node:
+            Vp = forest.prime(V)   # V <- Q_pi(s)(V): each leaf's action, along the policy
+            return forest.apply(lambda a, *q: q[where[a]],
+                                [pi, *(backup.q(a, Vp) for a in where)])
+
+        sweep = forest.compiled(evaluate)
         first = None
         for _ in range(max_sweeps):
-            Vp = forest.prime(V)
-            new = forest.apply(lambda a, *q, where=where: q[where[a]],
-                               [pi, *(backup.q(a, Vp) for a in used)])
+            new = sweep(V)
             delta = backup.max_difference(new, V)
             V = new
             first = delta if first is None else first
@@ -555,7 +583,20 @@ class _Backup:
                                      [forest.from_tree(terminal, _bool),
                                       forest.from_tree(valid, _bool)])
         self._cpts: dict[tuple[int, int], Node] = {}
+        self._cpt_lists: dict[int, Callable[[int], Node]] = {}
         self._rewards: dict[int, Node] = {}
+        # computed tables (tree_ops.Forest.apply): one per operation, shared by every action
+        # and sweep of this solve
+        self._expected: dict[tuple[Node, ...], Node] = {}
+        self._backed_up: dict[tuple[Node, ...], Node] = {}
+        self._best_backed_up: dict[tuple[Node, ...], Node] = {}
+
+    def cpts(self, a: int) -> Callable[[int], Node]:
+        """``i -> cpt(a, i)`` for :meth:`Forest.regress`, as a lookup in a list."""
+        found = self._cpt_lists.get(a)
+        if found is None:
+            found = self._cpt_lists[a] = [self.cpt(a, i) for i in range(self.forest.n)].__getitem__
+        return found
 
     def cpt(self, a: int, i: int) -> Node:
         """The ordered CPT of variable ``i`` under action ``a``: leaves are probability tuples."""
@@ -564,8 +605,7 @@ class _Backup:
             var, forest = self.fmdp.variables[i], self.forest
             tree = self.fmdp.dbns[a].cpts.get(var.name)
             if tree is None:          # no CPT: the variable keeps its value
-                one_hot = [tuple(float(j == k) for k in range(len(var))) for j in range(len(var))]
-                found = forest.node(forest.n + i, [forest.leaf(p) for p in one_hot])
+                found = forest.kept(i)
             else:
                 found = forest.from_tree(tree, lambda d, var=var: tuple(
                     float(d.get(v, 0.0)) for v in var.values))
@@ -578,7 +618,7 @@ class _Backup:
         if found is None:
             forest = self.forest
             tree = forest.from_tree(self.fmdp.rewards[a], _number)
-            found = self._rewards[a] = forest.regress(tree, lambda i: self.cpt(a, i))
+            found = self._rewards[a] = forest.regress(tree, self.cpts(a))
         return found
 
     def q(self, a: int, Vp: Node) -> Node:
@@ -587,10 +627,31 @@ class _Backup:
         Regress is linear, so the reward is regressed once and added to the regressed
         ``gamma V'``: the same function as regressing their merge (docs/ambiguities.md#sdp).
         """
-        gamma, forest = self.gamma, self.forest
-        future = forest.regress(Vp, lambda i: self.cpt(a, i))
-        return forest.apply(lambda done, r, v: 0.0 if done else r + gamma * v,
-                            [self.mask, self.reward(a), future])
+        forest = self.forest
+        future = forest.regress(Vp, self.cpts(a), self._expected)
+        return forest.apply(self._backup, [self.mask, self.reward(a), future],
+                            cache=self._backed_up)
+
+    def best(self, Vp: Node) -> Node:
+        """``max_a Q_a`` in one merge of the mask, every ``R_a`` and every ``Regress(V', a)``.
+
+        The Q trees are not built: ``max_a round(r_a + gamma v_a)`` is
+        ``round(max_a (r_a + gamma v_a))`` (rounding is monotone), so this is the max-merge
+        of the trees of :meth:`q`, leaf for leaf.
+        """
+        forest, actions = self.forest, range(len(self.fmdp.actions))
+        futures = [forest.regress(Vp, self.cpts(a), self._expected) for a in actions]
+        parts = [self.mask, *(x for a in actions for x in (self.reward(a), futures[a]))]
+        return forest.apply(self._best_backup, parts, cache=self._best_backed_up)
+
+    def _best_backup(self, done: bool, *pairs: float) -> float:
+        if done:
+            return 0.0
+        gamma = self.gamma
+        return max([pairs[k] + gamma * pairs[k + 1] for k in range(0, len(pairs), 2)])
+
+    def _backup(self, done: bool, r: float, v: float) -> float:
+        return 0.0 if done else r + self.gamma * v
 
     def all_q(self, V: Node) -> list[Node]:
         Vp = self.forest.prime(V)
@@ -598,23 +659,21 @@ class _Backup:
 
     def max_difference(self, first: Node, second: Node) -> float:
         """The largest ``|first(s) - second(s)|``, without building the difference tree."""
-        cache: dict[tuple[int, int], float] = {}
-        sizes = self.forest.sizes
+        cache: dict[tuple[Node, Node], float] = {}
 
         def rec(x: Node, y: Node) -> float:
             if x is y:
                 return 0.0
-            index = (x.uid, y.uid)
-            found = cache.get(index)
+            found = cache.get((x, y))
             if found is None:
-                top = min(x.key, y.key)
-                if x.is_leaf and y.is_leaf:
-                    found = abs(x.data - y.data)
+                if x.key == y.key:
+                    found = abs(x.data - y.data) if x.key == LEAF_KEY else max(
+                        [rec(a, b) for a, b in zip(x.kids, y.kids, strict=True)])
+                elif x.key < y.key:
+                    found = max([rec(a, y) for a in x.kids])
                 else:
-                    found = max(rec(x.kids[j] if x.key == top else x,
-                                    y.kids[j] if y.key == top else y)
-                                for j in range(sizes[top]))
-                cache[index] = found
+                    found = max([rec(x, b) for b in y.kids])
+                cache[(x, y)] = found
             return found
 
         return float(rec(first, second))
@@ -717,9 +776,31 @@ def _check_model(fmdp: Any) -> None:
 
 def _check_solver(fmdp: Any, theta: float, max_iterations: int) -> None:
     _check_model(fmdp)
+    _check_theta(theta)
+    check_int("max_iterations", max_iterations, minimum=1, error=InvalidMDPError)
+
+
+def _check_theta(theta: Any) -> float:
     if not is_real(theta) or not theta > 0 or not math.isfinite(theta):
         raise InvalidMDPError(f"theta must be a number > 0, got {theta!r}")
-    check_int("max_iterations", max_iterations, minimum=1, error=InvalidMDPError)
+    return theta
+
+
+def _stopping_threshold(fmdp: Any, theta: float | None) -> float:
+    """SVI's threshold: ``theta`` if given, else SPUDD's rule on ``fmdp.tolerance``, else 1e-8.
+
+    At ``gamma = 0`` the first sweep is exact and the rule is ``inf``: stop after it.
+    """
+    _check_model(fmdp)
+    if theta is not None:
+        return _check_theta(theta)
+    if fmdp.tolerance is None:
+        return 1e-8
+    gamma = fmdp.gamma
+    if gamma == 1:
+        raise InvalidMDPError("SPUDD's stopping rule tolerance * (1 - gamma) / (2 gamma) is 0 "
+                              "at gamma = 1: give theta=")
+    return math.inf if gamma == 0 else fmdp.tolerance * (1 - gamma) / (2 * gamma)
 
 
 def _check_tolerance(tolerance: float) -> float:

@@ -4,9 +4,9 @@
   ``R_a + gamma * prime(V)`` equals ``sum_s' P(s' | s, a) (R + gamma V(s'))`` computed from
   ``transition()`` on every valid state (a hypothesis property).
 - Merge, argmax_merge and Simplify equal the leafwise operation on every state.
-- SVI equals flat value iteration on every valid state of six domains, within
-  ``theta * gamma / (1 - gamma)``, and its greedy actions are flat argmax actions; SPI equals
-  policy iteration.
+- SVI makes the sweeps of flat value iteration on every domain (the same count and Bellman
+  errors, values within 1e-9 on every valid state), and its greedy actions are flat argmax
+  actions; SPI equals policy iteration within 1e-9.
 - Distractors: the value and policy trees are the same for k = 0 .. 128 and never test a
   distractor; the leaves are never fewer than the distinct values of V*.
 - The SPUDD form of coffee solves to the values of its own enumerated model.
@@ -41,6 +41,10 @@ DOMAINS = [("example", {}), ("coffee", {}), ("room", {}), ("taxi", {}), ("taxi-l
            ("distractors", {"k": 2})]
 IDS = [name if not opts else f"{name}-k{opts['k']}" for name, opts in DOMAINS]
 THETA = 1e-8
+
+
+def test_every_domain_is_compared():
+    assert {name for name, _ in DOMAINS} == set(fest.domains.DOMAINS)
 
 
 # -- random trees and models ---------------------------------------------------------------
@@ -175,9 +179,8 @@ def test_operations_refuse_bad_input():
         structured_value_iteration(env.fmdp, theta=0)
     with pytest.raises(InvalidModelError, match="expected a FactoredMDP"):
         structured_value_iteration(env.to_mdp())
-    spudd = read_spudd(coffee_spudd(1.0, 0.8, 0.9))
     with pytest.raises(InvalidModelError, match="give terminal= a Tree"):
-        structured_value_iteration(spudd)
+        structured_value_iteration(random_model(0)[0])    # terminal= a function
     HOC = env.variables[0]
     late = Tree.node(HOC, {False: Tree.leaf(False), True: Tree.leaf(True)}, time="t+1")
     with pytest.raises(InvalidModelError, match="tests \\['HOC'\\] at t\\+1"):
@@ -220,9 +223,10 @@ def test_svi_equals_value_iteration_on_every_valid_state(name, options):
     mdp = env.to_mdp()
     flat = value_iteration(mdp, theta=THETA)
     sol = structured_value_iteration(env.fmdp, theta=THETA)
-    assert sol.converged and sol.iterations == len(sol.deltas) >= flat.iterations
-    bound = THETA * mdp.gamma / (1 - mdp.gamma)
-    np.testing.assert_allclose(tree_values(sol.value, env), flat.values, rtol=0, atol=bound)
+    # the sweeps of flat value iteration from V = 0: the same count, errors and values
+    assert sol.converged and sol.iterations == len(sol.deltas) == flat.iterations
+    np.testing.assert_allclose(sol.deltas, flat.deltas, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(tree_values(sol.value, env), flat.values, rtol=0, atol=1e-9)
     best = flat_best(mdp, flat.values, 1e-6)
     for i, s in enumerate(env.valid_states()):
         acts = sol.policy.evaluate(s, env.variables)
@@ -241,9 +245,9 @@ def test_spi_equals_policy_iteration(name, options):
     env = fest.make(name, **options)
     mdp = env.to_mdp()
     flat = policy_iteration(mdp)
-    sol = structured_policy_iteration(env.fmdp)
+    sol = structured_policy_iteration(env.fmdp, theta=1e-12)
     assert sol.converged
-    np.testing.assert_allclose(tree_values(sol.value, env), flat.values, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(tree_values(sol.value, env), flat.values, rtol=0, atol=1e-9)
     best = flat_best(mdp, flat.values, 1e-6)
     for i, s in enumerate(env.valid_states()):
         acts = sol.policy.evaluate(s, env.variables)
@@ -333,7 +337,7 @@ def test_distractors_give_the_same_trees_for_every_k():
 
 def test_spudd_coffee_solves_to_the_values_of_its_own_model():
     spudd = read_spudd(coffee_spudd(0.9, 0.8, 0.9))
-    sol = structured_value_iteration(spudd, terminal=Tree.leaf(False), theta=THETA)
+    sol = structured_value_iteration(spudd, theta=THETA)   # as read
     flat = value_iteration(spudd.to_mdp(), theta=THETA)
     bound = THETA * spudd.gamma / (1 - spudd.gamma)
     got = np.array([sol.value.evaluate(s, spudd.variables) for s in spudd.valid_states()])
