@@ -36,6 +36,7 @@ CHECKS = {
     "chi-square": ex.check_chi_square,
     "best split": ex.check_best_split,
     "many lamps": ex.check_many_lamps,
+    "locked in": ex.check_locked_in_fn,
 }
 
 SHAPE = re.compile(r"^on .+ your function gives a result, which is not [^\[\]{}=]*$")

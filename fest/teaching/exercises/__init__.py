@@ -21,6 +21,7 @@ The checks live in one module per notebook, named as the notebook:
 - ``build_your_own_domain``: notebook 11
 - ``structured_dynamic_programming``: notebook 12
 - ``learning_the_structure``: notebook 13
+- ``conclusion``: notebook 14
 
 and are all re-exported here, with :class:`Verdict` and :class:`NotYet` (:mod:`.base`).
 """
@@ -34,6 +35,7 @@ from fest.teaching.exercises.build_your_own_domain import (
     check_optimal_start_value,
     check_parents_fn,
 )
+from fest.teaching.exercises.conclusion import check_locked_in_fn, check_smaller_share
 from fest.teaching.exercises.decision_trees_and_difference_graphs import (
     check_add_state_diff,
     check_contains_fn,
@@ -107,6 +109,7 @@ __all__ = [
     "check_history_diff_fn",
     "check_iterative_evaluation_fn",
     "check_level1_exits",
+    "check_locked_in_fn",
     "check_loglog_slope",
     "check_many_lamps",
     "check_mean_curve",
@@ -119,6 +122,7 @@ __all__ = [
     "check_q_learning_loop",
     "check_q_update",
     "check_regress_one",
+    "check_smaller_share",
     "check_taxi_valid_fn",
     "check_tree_edges_fn",
     "check_variable_order_fn",

@@ -71,6 +71,7 @@ REFERENCES: dict[str, tuple[Any, ...]] = {
     "chi-square": (iti.chi_square,),
     "best split": (iti.ITITree, iti.ModelLearner),
     "many lamps": (),  # fest has no such domain; its hidden model is refused like any check's
+    "locked in": (optimal.locked_in,),
 }
 
 
