@@ -50,7 +50,8 @@ def draw_structure_comparison(results: pd.DataFrame, reading: str = "working",
         The bootstrap's seed (each curve its own stream) and resamples.
     optimum : bool
         Draw each domain's optimum (:func:`fest.report.figures.optimal_steps`) as a labelled
-        horizontal line in every panel that has a curve.
+        horizontal line in every panel that has a curve (the one legend, below the panels,
+        names the domain of each when there are several).
 
     Returns
     -------
@@ -83,15 +84,21 @@ def draw_structure_comparison(results: pd.DataFrame, reading: str = "working",
             drawn += 1
         if ax.lines and optimum:
             draw_optimum(ax, domain)
+            if len(domains) > 1:  # one legend for all panels: say whose optimum it is
+                ax.lines[-1].set_label(f"{domain}: {ax.lines[-1].get_label()}")
         plain_log_ticks(ax)
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.set_xlabel("episode")
         ax.set_ylabel("steps to reach the goal (log scale)")
         ax.set_title(f"{domain}, {reading} reading\nmean of n runs, band: 95% percentile "
                      "bootstrap CI of the mean", fontsize=8)
-        if ax.lines:  # below the panel: it never covers a curve or the optimum
-            ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.16),
-                      frameon=False)
+    handles: dict[str, object] = {}
+    for ax in axes:
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label, handle)
+    # one legend for the figure, below the panels: it never covers a curve or the optimum
+    fig.legend(handles.values(), handles.keys(), loc="outside lower center",
+               ncols=min(max(len(handles), 1), 4), fontsize=8, frameon=False)
     if not drawn:
         raise InvalidSettingsError(f"no results of {list(methods)} on {list(domains)} under "
                                    f"reading {reading!r}")

@@ -51,12 +51,16 @@ def test_structure_figure(tmp_path):
     curves = [[line.get_label() for line in ax.lines] for ax in fig.axes]
     # coffee: Q-learning and the optimum; taxi: nothing; taxi-loc: HEXQ, SPITI, the optimum
     assert [len(labels) for labels in curves] == [2, 0, 3]
-    assert curves[0][-1] == f"optimal policy: {optimal_steps('coffee'):.4g} steps (expected)"
-    assert curves[2][-1] == "optimal policy: 15 steps"
+    # one legend for the three panels: each optimum says whose it is
+    coffee = optimal_steps("coffee")
+    assert curves[0][-1] == f"coffee: optimal policy: {coffee:.4g} steps (expected)"
+    assert curves[2][-1] == "taxi-loc: optimal policy: 15 steps"
+    assert len(fig.legends) == 1 and not any(ax.get_legend() for ax in fig.axes)
     assert set(fig.axes[2].lines[-1].get_ydata()) == {optimal_steps("taxi-loc")}
     plain = draw_structure_comparison(results, n_boot=50, optimum=False)
     assert [len(ax.lines) for ax in plain.axes] == [1, 0, 2]
     one = draw_structure_comparison(results, domains=("taxi-loc",), n_boot=50)
+    assert one.axes[0].lines[-1].get_label() == "optimal policy: 15 steps"
     assert check_legibility(one, dpi=100).ok, check_legibility(one, dpi=100)
     assert [p.name for p in write_structure_figures(results, tmp_path, n_boot=50)] == [
         "structure_learners_working.png"]
