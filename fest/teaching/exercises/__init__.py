@@ -37,10 +37,12 @@ from fest.teaching.exercises.build_your_own_domain import (
 )
 from fest.teaching.exercises.conclusion import check_locked_in_fn, check_smaller_share
 from fest.teaching.exercises.decision_trees_and_difference_graphs import (
+    check_add_history_fn,
     check_add_state_diff,
     check_contains_fn,
     check_fest_size_fn,
     check_tree_edges_fn,
+    fest_as_dicts,
 )
 from fest.teaching.exercises.experiments import (
     check_bootstrap_ci,
@@ -48,18 +50,22 @@ from fest.teaching.exercises.experiments import (
     check_window_means,
 )
 from fest.teaching.exercises.extended_sequence_trees import (
+    check_add_history_fn,
     check_est_stored_return,
     check_probable_histories_fn,
 )
 from fest.teaching.exercises.factored_est import (
+    LearnerParts,
     SequenceStub,
     check_conflation_share_fn,
     check_decays_until_pruned_fn,
     check_factored_epsilon_greedy,
+    check_learning_loop_fn,
 )
 from fest.teaching.exercises.hexq import (
     check_first_optimal_episode_fn,
     check_level1_exits,
+    check_smdp_update,
     check_variable_order_fn,
 )
 from fest.teaching.exercises.history_diffing import check_apply_diff_fn, check_history_diff_fn
@@ -86,9 +92,11 @@ from fest.teaching.exercises.value_and_policy_iteration import (
 )
 
 __all__ = [
+    "LearnerParts",
     "NotYet",
     "SequenceStub",
     "Verdict",
+    "check_add_history_fn",
     "check_add_state_diff",
     "check_apply_diff_fn",
     "check_bellman_backup",
@@ -108,6 +116,7 @@ __all__ = [
     "check_greedy_policy_fn",
     "check_history_diff_fn",
     "check_iterative_evaluation_fn",
+    "check_learning_loop_fn",
     "check_level1_exits",
     "check_locked_in_fn",
     "check_loglog_slope",
@@ -123,8 +132,10 @@ __all__ = [
     "check_q_update",
     "check_regress_one",
     "check_smaller_share",
+    "check_smdp_update",
     "check_taxi_valid_fn",
     "check_tree_edges_fn",
     "check_variable_order_fn",
     "check_window_means",
+    "fest_as_dicts",
 ]
