@@ -3,8 +3,9 @@
 Histories of events and their probable and factored forms (Alg. 8, 11); the Extended
 Sequence Tree (:class:`ExtendedSequenceTree`, Alg. 5); decision trees of initial states and
 state difference graphs (Sec. 3.1-3.2, Alg. 9, 10); Factored-EST (:class:`FactoredEST`,
-Alg. 12, 15). Both trees decay their eligibilities eagerly (the reference) or lazily
-(:mod:`fest.structures.decay`, docs/internals.md#decay).
+Alg. 12, 15), and their compact read-only copies (:mod:`fest.structures.packed`). Both
+trees decay their eligibilities eagerly (the reference) or lazily (:mod:`fest.structures.decay`,
+docs/internals.md#decay).
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ from fest.structures.history import (
     state_diff,
 )
 from fest.structures.initial_tree import InitialStateTree
+from fest.structures.packed import PackedEST, PackedFactoredEST
 from fest.structures.sequence import SequenceStructure, deep_sizeof
 
 __all__ = [
@@ -43,6 +45,8 @@ __all__ = [
     "History",
     "InitialStateTree",
     "LazyDecay",
+    "PackedEST",
+    "PackedFactoredEST",
     "ProbableHistories",
     "SequenceStructure",
     "apply_diff",

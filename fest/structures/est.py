@@ -22,6 +22,7 @@ from fest.errors import InvalidActionError, InvalidModelError
 from fest.settings import Settings, check_settings
 from fest.structures.decay import DecayedValue, LazyDecay, RawSlots, Saved, restore
 from fest.structures.history import History, ProbableHistories, check_history, probable_paths
+from fest.structures.packed import PackedEST
 from fest.structures.sequence import Node, SequenceBase, SequenceStructure
 
 __all__ = ["Cursor", "ESTNode", "ExtendedSequenceTree", "update_tree"]
@@ -349,6 +350,26 @@ class ExtendedSequenceTree(SequenceBase):
                 f"no root sequence starts with action {action!r} in state {state}; "
                 f"usable there: {usable}")
         return Cursor(edge.child)
+
+    def pack(self) -> PackedEST:
+        """A compact, read-only copy in flat arrays, with the same read API.
+
+        The copy answers ``actions_at``, ``activate`` and the cursor's ``next_action``
+        exactly as the tree does now (values read now, lazily decayed ones decayed);
+        ``nbytes`` is its size in bytes (docs/internals.md#packed).
+
+        Returns
+        -------
+        fest.structures.packed.PackedEST
+
+        Examples
+        --------
+        >>> est = ExtendedSequenceTree(Settings())
+        >>> est.add_history(History([(0,), (1,)], [2], [1.0]))
+        >>> est.pack().paths() == est.paths()
+        True
+        """
+        return PackedEST(self)
 
     def _walk(self) -> Iterator[tuple[tuple[int, ...], float, ESTNode]]:
         """(action sequence, psi of its last edge, node) for every node below the root."""

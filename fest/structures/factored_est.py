@@ -58,6 +58,7 @@ from fest.structures.history import (
     history_diff,
 )
 from fest.structures.initial_tree import InitialStateTree, Leaf, StoredValue
+from fest.structures.packed import PackedFactoredEST
 from fest.structures.sequence import Node, SequenceBase
 
 __all__ = ["MODES", "STARTS", "FactoredEST", "conflation_share"]
@@ -791,6 +792,28 @@ class FactoredEST(SequenceBase):
             node, stored = step[actions[i]]
             link = next_link(self.mode, link, stored)
         return stored.R, stored.xi
+
+    def pack(self) -> PackedFactoredEST:
+        """A compact, read-only copy in flat arrays, with the same read API.
+
+        The copy answers ``actions_at``, ``activate`` (and the cursor's ``next_action``) and
+        ``lookup`` exactly as the structure does now (values read now, lazily decayed ones
+        decayed), in both modes and with both start stores; ``nbytes`` is its size in bytes
+        (docs/internals.md#packed).
+
+        Returns
+        -------
+        fest.structures.packed.PackedFactoredEST
+
+        Examples
+        --------
+        >>> f = FactoredEST(Settings())
+        >>> f.add_history(History([(0, 0), (1, 0), (1, 1)], [2, 0], [0.0, 1.0]))
+        >>> packed = f.pack()
+        >>> packed.lookup([(0, 0), (1, 0)], [2, 0]) == f.lookup([(0, 0), (1, 0)], [2, 0])
+        True
+        """
+        return PackedFactoredEST(self)
 
     def continuations(self) -> Iterator[Continuation]:
         """Every concrete state path the structure answers for (small structures: tests).
