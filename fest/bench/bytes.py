@@ -1,7 +1,8 @@
 """Where the bytes of EST and F-EST go, and what a struct-of-arrays layout would need.
 
 ``fest bench`` (measure ``bytes_per_unit``) writes this into its profile file for the
-structures it measured: the deep bytes by Python type
+structures it measured (and, last, the bytes of their packed copies,
+:mod:`fest.structures.packed`): the deep bytes by Python type
 (:func:`fest.structures.sequence.deep_sizeof`), the counts of stored items, dict entries and
 heap records, and an estimate, from those counts, of the bytes of the same items in
 fixed-width typed columns (int32 ids and stamps, float64 psi, xi and R; columns counted
@@ -257,6 +258,7 @@ def write_bytes_profile(stream: io.TextIOBase, structures: Mapping[str, Any],
             f"(goal {BYTES_GOAL})\n")
     factors = _write_ratios(stream, out)
     _write_verdict(stream, out, factors)
+    _write_packed(stream, structures)
     est = next((s for s in structures.values()
                 if isinstance(s, ExtendedSequenceTree) and s.root.children), None)
     if est is not None:
@@ -305,6 +307,25 @@ def _write_ratios(stream: io.TextIOBase, rows: Mapping[str, Any]) -> dict[str, l
         for index, r in ratios.items():
             factors.setdefault(index, []).append(r / units)
     return factors
+
+
+def _write_packed(stream: io.TextIOBase, structures: Mapping[str, Any]) -> None:
+    """The bytes of each structure's packed copy (``pack().nbytes``: the same items in flat
+    arrays, built, not estimated), and F-EST/EST in those bytes against units."""
+    stream.write(f"\n### packed copies (structure.pack(): nbytes of its arrays; goal "
+                 f"{BYTES_GOAL} B/unit)\n")
+    packed = {key: (s.size(), s.pack().nbytes) for key, s in structures.items()}
+    for key, (units, nbytes) in packed.items():
+        stream.write(f"   {key}: {nbytes} B for {units} units, "
+                     f"{nbytes / max(units, 1):.2f} B/unit\n")
+    for key, (units, nbytes) in packed.items():
+        domain, name, mode = key.split("/")
+        est = packed.get(f"{domain}/est/{mode}")
+        if name != "fest" or est is None or not est[0]:
+            continue
+        by_units, by_bytes = units / est[0], nbytes / max(est[1], 1)
+        stream.write(f"   {domain} {mode}: F-EST/EST units {by_units:.2f}, packed bytes "
+                     f"{by_bytes:.2f} (x{by_bytes / by_units:.2f})\n")
 
 
 def _write_verdict(stream: io.TextIOBase, rows: Mapping[str, Any],

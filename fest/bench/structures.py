@@ -473,8 +473,11 @@ def _footprints(config: Config, domains: Iterable[str],
     distinct states long (minutes of UPDATE-TREE), those of measure 3 (the epsilon-greedy
     optimal taxi policy, ``config.size_episodes`` episodes of at most
     ``config.size_max_steps`` steps). Each structure gets UPDATE-TREE on them with the
-    learners' default decay (lazy) and, for comparison, eager decay. ``kept`` receives
-    the structures, by ``"<domain>/<name>/<decay>"``.
+    learners' default decay (lazy) and, for comparison, eager decay. Next to the deep bytes,
+    ``packed_bytes`` is the ``nbytes`` of the structure's packed copy
+    (:mod:`fest.structures.packed`: the same items in flat arrays) and ``ratio/<decay>``
+    holds F-EST/EST in units, deep bytes and packed bytes. ``kept`` receives the structures,
+    by ``"<domain>/<name>/<decay>"``.
     """
     settings = READINGS["working"].replace(max_steps=config.agent_max_steps)
     out: dict[str, Any] = {}
@@ -496,16 +499,19 @@ def _footprints(config: Config, domains: Iterable[str],
                     update_tree(structure, h, settings)
                 units = structure.size()
                 bytes_ = structure.memory_bytes()
+                packed = structure.pack().nbytes
                 if kept is not None:
                     kept[f"{key}/{structure_name}/{mode}"] = structure
                 row[f"{structure_name}/{mode}"] = {
-                    "units": units, "bytes": bytes_, "bytes_per_unit": bytes_ / max(units, 1)}
+                    "units": units, "bytes": bytes_, "bytes_per_unit": bytes_ / max(units, 1),
+                    "packed_bytes": packed, "packed_bytes_per_unit": packed / max(units, 1)}
             est, fest = row[f"est/{mode}"], row[f"fest/{mode}"]
-            row[f"ratio/{mode}"] = {
+            ratio = row[f"ratio/{mode}"] = {
                 "units": fest["units"] / max(est["units"], 1),
-                "bytes": fest["bytes"] / max(est["bytes"], 1)}
-            row[f"ratio/{mode}"]["bytes_over_units"] = (
-                row[f"ratio/{mode}"]["bytes"] / max(row[f"ratio/{mode}"]["units"], 1e-12))
+                "bytes": fest["bytes"] / max(est["bytes"], 1),
+                "packed_bytes": fest["packed_bytes"] / max(est["packed_bytes"], 1)}
+            for what in ("bytes", "packed_bytes"):
+                ratio[f"{what}_over_units"] = ratio[what] / max(ratio["units"], 1e-12)
         out[key] = row
     return out
 

@@ -37,9 +37,11 @@ timed by :mod:`fest.bench.harness`. Measures (keys of ``results["measures"]``, i
     structure updates included) over the raw ``step`` rate of Gymnasium's unwrapped Taxi-v4
     with random actions, in the same process, interleaved; each method against its own bound.
 ``bytes_per_unit``
-    Deep bytes per unit of EST and F-EST on taxi and room after the same learning episodes.
+    Deep bytes per unit of EST and F-EST on taxi and room after the same learning episodes
+    (and the bytes of their packed copies, :mod:`fest.structures.packed`).
 ``bytes_vs_units``
-    F-EST/EST in deep bytes against F-EST/EST in units on coffee, taxi, room and distractors.
+    F-EST/EST in deep bytes against F-EST/EST in units on coffee, taxi, room and distractors
+    (and in the bytes of the packed copies).
 
 A measure that raises does not stop the others (:func:`run_bench`).
 
@@ -104,7 +106,8 @@ TITLES = {"update_time": "1 update time F-EST/EST", "lazy_decay": "2 lazy/eager 
 #: The sections of the profile file that show where the time or memory of a measure goes.
 PROFILED = {"update_time": "=== fest UPDATE-TREE, ### <case>: F-EST/EST update time",
             "training": "=== <method> training",
-            "bytes_per_unit": "### where the bytes go, ### would a struct-of-arrays layout",
+            "bytes_per_unit": "### where the bytes go, ### would a struct-of-arrays layout, "
+                              "### packed copies",
             "bytes_vs_units": "### F-EST/EST, units against bytes"}
 #: The goal of each measure; None for a measure without one (a throughput, a footprint).
 GOALS: dict[str, Goal | None] = {
