@@ -86,17 +86,13 @@ def _find(keys: np.ndarray, lo: int, hi: int, key: Any) -> int | None:
     return i if i < hi and keys[i] == key else None
 
 
-def _sorted_by_action(node: Any) -> list[tuple[int, Any]]:
-    return sorted(node.children.items())
-
-
 def _breadth_first(root: Any) -> tuple[list[Any], list[int], list[int], list[float]]:
     """Nodes breadth first (the root first), children in action order: (nodes,
     first-child offsets with a closing one, actions, psi) with -1 and 0.0 for the root."""
     nodes, first, actions, psi = [root], [], [-1], [0.0]
     for node in nodes:  # grows while it is read
         first.append(len(nodes))
-        for action, edge in _sorted_by_action(node):
+        for action, edge in sorted(node.children.items()):
             nodes.append(edge.child)
             actions.append(action)
             psi.append(edge.psi)
@@ -113,8 +109,8 @@ def _check_width(state: Sequence[int], n_variables: int | None) -> State:
 
 
 class _PackedTree:
-    """What both packed structures share: the node arrays, ``nbytes`` and the root's
-    children."""
+    """What both packed structures share: the node arrays (``first_child``, ``action``,
+    ``psi``), ``nbytes``, the units, and finding a child by its action."""
 
     first_child: np.ndarray
     action: np.ndarray

@@ -28,7 +28,7 @@ from fest.structures.est import ExtendedSequenceTree, update_tree
 from fest.structures.factored_est import FactoredEST
 from fest.structures.history import History
 from fest.structures.packed import HEADER_BYTES, PackedEST, PackedFactoredEST
-from tests.helpers.strategies import random_walks, tree_settings
+from tests.helpers.strategies import EDGE_SETTINGS, random_walks, tree_settings
 
 #: The domains EST and F-EST run on, with small options.
 DOMAINS = {"example": {}, "coffee": {}, "taxi": {}, "room": {}, "taxi-loc": {},
@@ -185,9 +185,12 @@ def build(kind, mode, starts, s, decay):
 @pytest.mark.parametrize("decay", DECAY_MODES)
 @pytest.mark.parametrize(("kind", "mode", "starts"), _kinds())
 @settings(max_examples=25, deadline=None)
-@given(s=tree_settings(), eps=st.lists(random_walks(steps=(0, 10)), min_size=1, max_size=6),
+@given(s=st.one_of(tree_settings(), EDGE_SETTINGS),
+       eps=st.lists(random_walks(steps=(0, 10)), min_size=1, max_size=6),
        seed=st.integers(0, 2**16))
 def test_packed_answers_as_random_histories_built_it(kind, mode, starts, decay, s, eps, seed):
+    """Also with settings whose values land on a threshold or start below one (a psi
+    threshold above 1: new edges stay, and are answered, until the next update)."""
     live = build(kind, mode, starts, s, decay)
     rng = np.random.default_rng(seed)
     states = list(itertools.product(range(3), repeat=3))
