@@ -197,9 +197,13 @@ def _line_footprint(fig: Mapping[str, Any], config: Config) -> str:
         cells = [f"{name} {row[f'{name}/{d}']['bytes_per_unit']:.0f} B/unit"
                  f" ({row[f'{name}/{d}']['units']} units) {d}"
                  for d in ("lazy", "eager") for name in ("est", "fest")]
+        packed = [f"{name} {row[f'{name}/lazy']['packed_bytes_per_unit']:.1f} B/unit packed"
+                  for name in ("est", "fest")]
         ratio = row["ratio/lazy"]
         parts.append(f"{domain}: F-EST/EST {ratio['units']:.2f} units, {ratio['bytes']:.2f} "
-                     f"bytes (x{ratio['bytes_over_units']:.2f}); " + ", ".join(cells))
+                     f"bytes (x{ratio['bytes_over_units']:.2f}), {ratio['packed_bytes']:.2f} "
+                     f"packed bytes (x{ratio['packed_bytes_over_units']:.2f}); "
+                     + ", ".join(cells + packed))
     return (f"same {config.footprint_episodes} EST-learner episodes (working reading) in both: "
             + "; ".join(parts))
 
