@@ -26,13 +26,14 @@ observed transitions ``(s, a, r, s')``:
 
 from __future__ import annotations
 
+import enum
 import math
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 import numpy as np
 
-from fest.checks import check_int, check_real
+from fest.checks import check_int, check_real, is_int
 from fest.errors import InvalidModelError, InvalidSettingsError, InvalidStateError
 from fest.models.factored import ActionDBN, FactoredMDP
 from fest.models.tree import Tree, Variable
@@ -40,6 +41,7 @@ from fest.models.tree import Tree, Variable
 __all__ = [
     "MIN_SAMPLES",
     "SIGNIFICANCE",
+    "Change",
     "ITITree",
     "ModelLearner",
     "chi_square",
@@ -55,6 +57,17 @@ MIN_SAMPLES = 10
 TEST_GROWTH = 1.1
 #: Relative difference under which two log p-values tie.
 TIE = 1e-9
+
+
+class Change(enum.IntEnum):
+    """What one sample changed in a learned tree's predictions (ordered: more is larger)."""
+
+    #: The same predictions: the leaf's frequencies stay ``{y: 1}``, the shape is unchanged.
+    NONE = 0
+    #: The frequencies of a leaf that had seen the sample's class moved.
+    FREQUENCIES = 1
+    #: A new outcome at a leaf (its first sample of that class), or a new shape.
+    NEW = 2
 
 Obs = tuple[int, ...]
 
@@ -233,7 +246,7 @@ class ITITree:
     >>> rng = np.random.default_rng(0)
     >>> for _ in range(200):
     ...     s = (int(rng.integers(2)), int(rng.integers(2)))
-    ...     tree.add(s, s[0])
+    ...     _ = tree.add(s, s[0])
     >>> tree.tested(), tree.counts((1, 0)).tolist()
     ((0,), [0.0, 109.0])
     """
@@ -258,30 +271,49 @@ class ITITree:
         self.version = 0
 
     # -- learning ---------------------------------------------------------------------
-    def add(self, s: Obs, y: int) -> None:
+    def add(self, s: Obs, y: int) -> Change:
         """Count the sample ``(s, y)`` along its path, split or re-structure (ITI's update).
+
+        Returns
+        -------
+        Change
+            What the sample changed in the tree's predictions: ``NONE`` when its shape is
+            unchanged and the sample's leaf held samples of class ``y`` only (its counts
+            ``n_y / N`` stay ``{y: 1}``); ``NEW`` when the shape changed or the leaf had no
+            sample of class ``y`` (an outcome new there); ``FREQUENCIES`` otherwise.
 
         Raises
         ------
         InvalidStateError
             If ``s`` does not hold one value index per variable or ``y`` is not a class.
+
+        Examples
+        --------
+        >>> tree = ITITree([Variable("a", (0, 1))], n_classes=2)
+        >>> [tree.add((0,), 1).name, tree.add((1,), 1).name, tree.add((1,), 0).name,
+        ...  tree.add((0,), 0).name]
+        ['NEW', 'NONE', 'NEW', 'FREQUENCIES']
         """
         self._check(s, y)
         self.n_samples += 1
+        version = self.version
         node = self.root
         path = []
         while node.variable is not None:
             node.count(s, y)
             path.append(node)
             node = node.children[s[node.variable]]
+        seen, total = node.counts[y], node.counts.sum()
         node.count(s, y)
         node.samples.append((s, y))
-        for inner in path:  # re-structure at most once, at the highest node due
-            if inner.total >= inner.check_at:
-                self._restructure(inner)
-                return
-        if node.total >= max(node.check_at, self.min_samples):
+        due = next((inner for inner in path if inner.total >= inner.check_at), None)
+        if due is not None:  # re-structure at most once, at the highest node due
+            self._restructure(due)
+        elif node.total >= max(node.check_at, self.min_samples):
             self._grow(node)
+        if self.version != version or not seen:
+            return Change.NEW
+        return Change.NONE if seen == total else Change.FREQUENCIES
 
     def _check(self, s: Obs, y: int) -> None:
         if len(s) != len(self.sizes) or any(
@@ -354,14 +386,45 @@ class ITITree:
     def leaf_samples(self) -> Iterator[tuple[tuple[tuple[int, int], ...], list]]:
         """Yield ``(path, samples)`` per leaf: the path as ``((variable, value index), ...)``,
         the samples as ``[(state, class), ...]``."""
-        def rec(node: _Node, path: tuple) -> Iterator:
-            if node.variable is None:
-                yield path, node.samples
-                return
-            for k, child in enumerate(node.children):
-                yield from rec(child, (*path, (node.variable, k)))
+        return ((path, node.samples) for path, node in self._leaves(self.root, ()))
 
-        return rec(self.root, ())
+    def leaf_tables(self, j: int) -> Iterator[tuple[tuple[tuple[int, int], ...], np.ndarray]]:
+        """Yield ``(path, table)`` per leaf: ``table[v, y]`` counts the leaf's samples whose
+        variable ``j`` has value index ``v`` and whose class is ``y`` (a copy).
+
+        The same counts as :meth:`leaf_samples` gives, without going through the samples: a
+        leaf keeps this table for every variable not tested above it, and a tested one has
+        its path's value.
+
+        Raises
+        ------
+        InvalidStateError
+            If ``j`` is not a variable index.
+
+        Examples
+        --------
+        >>> tree = ITITree([Variable("a", (0, 1))], n_classes=2)
+        >>> for s, y in [((0,), 1), ((0,), 1), ((1,), 0)]:
+        ...     _ = tree.add(s, y)
+        >>> [table.tolist() for _, table in tree.leaf_tables(0)]
+        [[[0.0, 2.0], [1.0, 0.0]]]
+        """
+        if not is_int(j) or not 0 <= j < len(self.sizes):
+            raise InvalidStateError(f"variable index {j!r} is outside 0..{len(self.sizes) - 1}")
+        for path, node in self._leaves(self.root, ()):
+            if j in node.tables:
+                yield path, node.tables[j].copy()
+                continue
+            table = np.zeros((self.sizes[j], self.n_classes))
+            table[dict(path)[j]] = node.counts
+            yield path, table
+
+    def _leaves(self, node: _Node, path: tuple) -> Iterator[tuple[tuple, _Node]]:
+        if node.variable is None:
+            yield path, node
+            return
+        for k, child in enumerate(node.children):
+            yield from self._leaves(child, (*path, (node.variable, k)))
 
     def tested(self) -> tuple[int, ...]:
         """Indices of the variables tested anywhere, sorted."""
@@ -445,8 +508,14 @@ class ModelLearner:
         self.first_state: Obs | None = None
         self.n_samples = 0
 
-    def update(self, s: Obs, a: int, r: float, s_next: Obs, terminated: bool) -> None:
+    def update(self, s: Obs, a: int, r: float, s_next: Obs, terminated: bool) -> Change:
         """UPDATE-FMDP: add one observed transition to every tree it informs.
+
+        Returns
+        -------
+        Change
+            The largest change of the trees it updated (:meth:`ITITree.add`): ``NONE`` means
+            :meth:`fmdp` gives the same model as before the update.
 
         Raises
         ------
@@ -463,10 +532,10 @@ class ModelLearner:
         if self.first_state is None:
             self.first_state = s
         self.n_samples += 1
-        for i, tree in enumerate(self.cpts[a]):
-            tree.add(s, s_next[i])
-        self.rewards[a].add(s, self._reward_class(float(r)))
-        self.terminal.add(s_next, int(bool(terminated)))
+        changes = [tree.add(s, s_next[i]) for i, tree in enumerate(self.cpts[a])]
+        changes.append(self.rewards[a].add(s, self._reward_class(float(r))))
+        changes.append(self.terminal.add(s_next, int(bool(terminated))))
+        return max(changes)
 
     def _reward_class(self, r: float) -> int:
         if r not in self.reward_values:

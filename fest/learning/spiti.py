@@ -17,33 +17,56 @@ SPITI is that instance: epsilon-greedy, ITI, SVI.
 
 from __future__ import annotations
 
+import math
 import time
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
-from fest.checks import check_int, check_rng
+from fest.checks import check_int, check_real, check_rng
 from fest.errors import InvalidSettingsError
 from fest.learning.episode import EpisodeResult
-from fest.learning.iti import MIN_SAMPLES, SIGNIFICANCE, ModelLearner
+from fest.learning.iti import MIN_SAMPLES, SIGNIFICANCE, Change, ModelLearner
 from fest.learning.policies import epsilon_greedy
 from fest.models.factored import FactoredMDP
 from fest.models.sdp import merge, prime, structured_value_iteration
 from fest.models.tree import Tree
 from fest.settings import Settings, check_settings
 
-__all__ = ["MAX_SWEEPS", "PLAN_EVERY", "SPITI", "bellman_sweeps"]
+__all__ = ["MAX_SWEEPS", "PLAN_EVERY", "PLAN_ON_NEW", "SKIP_UNCHANGED", "SPITI", "THETA",
+           "Backups", "bellman_sweeps"]
 
 #: Default number of observations between two planning phases.
 PLAN_EVERY = 100
 #: Default largest number of SVI sweeps per planning phase.
 MAX_SWEEPS = 10
+#: Default of ``plan_on_new``.
+PLAN_ON_NEW = False
+#: Default of ``skip_unchanged``.
+SKIP_UNCHANGED = False
+#: Default stopping threshold of a planning phase: a backup that changes the value by at
+#: most this ends it (SVI's default).
+THETA = 1e-8
 
 Obs = tuple[int, ...]
 
 
-def bellman_sweeps(fmdp: FactoredMDP, value: Tree | None,
-                   sweeps: int) -> tuple[Tree, dict[str, Tree]]:
+class Backups(NamedTuple):
+    """What :func:`bellman_sweeps` returns."""
+
+    #: The value after the last backup.
+    value: Tree
+    #: ``{action name: Q_a}``, ``Q_a = Regress(R_a + gamma * prime(V), a)`` of the last
+    #: backup, 0 on terminal states.
+    q: dict[str, Tree]
+    #: True when a backup changed the value by at most ``theta`` before ``sweeps`` ran out.
+    converged: bool
+    #: Backups made.
+    sweeps: int
+
+
+def bellman_sweeps(fmdp: FactoredMDP, value: Tree | None, sweeps: int,
+                   theta: float = THETA) -> Backups:
     """At most ``sweeps`` Bellman backups of ``value`` on ``fmdp``, on trees; and the Q trees.
 
     One backup is ``V <- max_a Regress(R_a + gamma * prime(V), a)``, 0 on terminal states
@@ -51,15 +74,14 @@ def bellman_sweeps(fmdp: FactoredMDP, value: Tree | None,
     done by shaping (Ng, Harada & Russell 1999): with the rewards
     ``R_a(s, s') + gamma V(s') - V(s)`` every backup of ``W`` is the backup of ``W + V``
     minus ``V``, so :func:`fest.models.sdp.structured_value_iteration` from ``W_0 = 0`` on the
-    shaped model, plus ``V``, gives the backups of ``V`` (it stops early when a sweep changes
-    the value by at most its theta). ``value`` None is the zero tree; it is first set to 0 on
+    shaped model, plus ``V``, gives the backups of ``V`` (it stops early when a backup changes
+    the value by at most ``theta``). ``value`` None is the zero tree; it is first set to 0 on
     the terminal states.
 
     Returns
     -------
-    value : Tree
-    q : dict {action name: Tree}
-        ``Q_a = Regress(R_a + gamma * prime(V), a)`` of the last backup, 0 on terminal states.
+    Backups
+        ``(value, q, converged, sweeps)``.
 
     Raises
     ------
@@ -73,10 +95,10 @@ def bellman_sweeps(fmdp: FactoredMDP, value: Tree | None,
     >>> full = structured_value_iteration(env.fmdp).value
     >>> V = None
     >>> for _ in range(30):
-    ...     V, q = bellman_sweeps(env.fmdp, V, 10)
+    ...     V, q, converged, _ = bellman_sweeps(env.fmdp, V, 10)
     >>> [round(V.evaluate((i,), env.variables) - full.evaluate((i,), env.variables), 6)
-    ...  for i in range(4)]
-    [0.0, 0.0, 0.0, 0.0]
+    ...  for i in range(4)], converged
+    ([0.0, 0.0, 0.0, 0.0], True)
     """
     gamma, terminal = fmdp.gamma, fmdp.terminal_tree
     V = Tree.leaf(0.0) if value is None else merge(terminal, value,
@@ -86,9 +108,10 @@ def bellman_sweeps(fmdp: FactoredMDP, value: Tree | None,
               for a, name in enumerate(fmdp.actions)}
     model = FactoredMDP(fmdp.variables, fmdp.actions, fmdp.dbns, shaped, gamma,
                         terminal=terminal, initial=lambda: fmdp.initial)
-    solution = structured_value_iteration(model, max_iterations=sweeps)
-    return (merge(solution.value, V, "sum"),
-            {name: merge(q, V, "sum") for name, q in solution.q.items()})
+    solution = structured_value_iteration(model, theta=theta, max_iterations=sweeps)
+    return Backups(merge(solution.value, V, "sum"),
+                   {name: merge(q, V, "sum") for name, q in solution.q.items()},
+                   solution.converged, solution.iterations)
 
 
 class SPITI:
@@ -104,9 +127,19 @@ class SPITI:
     rng : numpy.random.Generator or int, optional
         The only source of randomness (exploration and ties).
     plan_every : int
-        Observations between two planning phases (>= 1).
+        Observations between two planning phases (>= 1); 1 plans after every step.
     max_sweeps : int
         SVI sweeps per planning phase (>= 1).
+    theta : float
+        A planning phase stops early when a backup changes the value by at most this (> 0).
+    plan_on_new : bool
+        Also plan right after an observation that showed the model something new
+        (:meth:`ModelLearner.update` returned ``Change.NEW``: a tree split, collapsed or was
+        rebuilt, or a leaf saw an outcome for the first time).
+    skip_unchanged : bool
+        Skip a due planning phase when no observation since the last phase changed the
+        learned model's predictions (every update returned ``Change.NONE``) and that phase
+        converged: it would give the last value and Q trees again (within ``theta``).
     significance : float
         Significance level of the ITI chi-square test (a split needs a p-value at most this).
     min_samples : int
@@ -120,6 +153,8 @@ class SPITI:
         The last planning phase's value tree.
     q_trees : dict {action name: Tree}
         Its Q trees (empty before the first plan).
+    planned : FactoredMDP or None
+        The learned model the last planning phase planned on.
 
     Examples
     --------
@@ -133,25 +168,42 @@ class SPITI:
     def __init__(self, env: Any, settings: Settings | None = None,
                  rng: np.random.Generator | int | None = None, *,
                  plan_every: int = PLAN_EVERY, max_sweeps: int = MAX_SWEEPS,
-                 significance: float = SIGNIFICANCE, min_samples: int = MIN_SAMPLES) -> None:
+                 theta: float = THETA, plan_on_new: bool = PLAN_ON_NEW,
+                 skip_unchanged: bool = SKIP_UNCHANGED, significance: float = SIGNIFICANCE,
+                 min_samples: int = MIN_SAMPLES) -> None:
         self.settings = check_settings(Settings() if settings is None else settings)
         self.rng = check_rng(rng)
         self.plan_every = check_int("plan_every", plan_every, minimum=1,
                                     error=InvalidSettingsError)
         self.max_sweeps = check_int("max_sweeps", max_sweeps, minimum=1,
                                     error=InvalidSettingsError)
+        self.theta = check_real("theta", theta, 0.0, math.inf, error=InvalidSettingsError)
+        if not self.theta > 0:
+            raise InvalidSettingsError(f"theta must be > 0, got {theta!r}")
+        self.plan_on_new = bool(plan_on_new)
+        self.skip_unchanged = bool(skip_unchanged)
         self.env = env
         self.structure = None  # no sequence structure: the learned model is ``model``
         self.model = ModelLearner(env.variables, env.actions, significance, min_samples)
         self.value: Tree | None = None
         self.q_trees: dict[str, Tree] = {}
+        self.planned: FactoredMDP | None = None
+        #: Planning phases and Bellman backups made so far.
+        self.plans, self.sweeps = 0, 0
+        #: Steps of the current episode whose action an option chose (TeXDYNA).
+        self.active_steps = 0
         self._q_memo: dict[Obs, list[float]] = {}
+        self._changed = False  # since the last planning phase
+        self._converged = False  # the last planning phase
 
     # -- planning ---------------------------------------------------------------------
     def plan(self) -> Tree:
         """Incremental SVI: ``max_sweeps`` backups on the learned model from the last value."""
-        fmdp = self.model.fmdp(self.settings.gamma)
-        self.value, self.q_trees = bellman_sweeps(fmdp, self.value, self.max_sweeps)
+        self.planned = self.model.fmdp(self.settings.gamma)
+        self.value, self.q_trees, self._converged, sweeps = bellman_sweeps(
+            self.planned, self.value, self.max_sweeps, self.theta)
+        self.plans, self.sweeps = self.plans + 1, self.sweeps + sweeps
+        self._changed = False
         self._q_memo = {}
         return self.value
 
@@ -174,8 +226,11 @@ class SPITI:
 
     def observe(self, s: Obs, a: int, r: float, s_next: Obs, terminated: bool) -> float:
         """The learning phase, and the planning phase when it is due; its wall time."""
-        self.model.update(s, a, r, s_next, terminated)
-        if self.model.n_samples % self.plan_every:
+        change = self.model.update(s, a, r, s_next, terminated)
+        self._changed |= change > Change.NONE
+        due = self.model.n_samples % self.plan_every == 0 or (
+            self.plan_on_new and change == Change.NEW)
+        if not due or (self.skip_unchanged and self._converged and not self._changed):
             return 0.0
         start = time.perf_counter()
         self.plan()

@@ -18,7 +18,7 @@ from fest.experiments import runs as experiments
 from fest.learning import methods
 from fest.learning.hexq import HEXQ, Exit, HEXQError, Transition, variable_order
 from fest.models.dp import value_iteration
-from fest.settings import Settings
+from fest.settings import READINGS, Settings
 
 PICKUP, PUTDOWN = 4, 5
 ALL_INSTANCES = [(p, d) for p in LANDMARKS for d in LANDMARKS if p != d]
@@ -166,6 +166,69 @@ def test_trained_hierarchy_is_optimal_from_the_thesis_start():
     for e in range(150):
         hexq.run_episode(seed=0 if e == 0 else None)
     assert [hexq.run_episode(learn=False).steps for _ in range(3)] == [best] * 3
+
+
+class _Recorder:
+    """An environment that records the states it steps from."""
+
+    def __init__(self, env):
+        self.env, self.visited = env, []
+
+    def __getattr__(self, name):
+        return getattr(self.env, name)
+
+    def reset(self, *args, **kwargs):
+        out = self.env.reset(*args, **kwargs)
+        self.state, self.visited = out[0], []
+        return out
+
+    def step(self, a):
+        self.visited.append((self.state, a))
+        out = self.env.step(a)
+        self.state = out[0]
+        return out
+
+
+def test_a_run_locked_in_on_a_detour_never_tried_the_shortcut():
+    """Why greedy HEXQ can keep a 17-step path under Table 4.1 (alpha 0.01, epsilon 0.1, E
+    from 0, exit pseudo-reward +1: every untried action looks worse than a tried one): run 1
+    of seed 3 after the thesis' 50 episodes. Where its path to the passenger at B leaves every
+    shortest path (breadth-first search on the true moves), the shortest path's move has never
+    been updated in that sub-MDP (E exactly 0), and the detour's move has a positive E."""
+    rows, hexq = experiments.run_one("taxi-loc", "hexq", run=1, episodes=50, seed=3,
+                                     settings=READINGS["working"])
+    assert not rows.truncated.any()
+    env = hexq.env = _Recorder(hexq.env)
+    assert hexq.run_episode(learn=False).steps == 17 == optimal_steps(env.env) + 2
+    names = [v.name for v in env.variables]
+    loc, pass_ = names.index("loc"), names.index("Pass")
+    moves = range(4)  # north, south, east, west
+
+    def after(s, a):
+        return env.fmdp.sample(s, a, np.random.default_rng(0))
+
+    start = env.visited[0][0]
+    at_b = [s for s in env.valid_states() if s[pass_] == start[pass_]]
+    goal = xy_to_loc(*LANDMARKS["B"])
+    dist, todo = {goal: 0}, deque([goal])  # moves are symmetric: BFS from B
+    by_loc = {s[loc]: s for s in at_b}
+    while todo:
+        cell = todo.popleft()
+        for a in moves:
+            nxt = after(by_loc[cell], a)[loc]
+            if nxt not in dist:
+                dist[nxt] = dist[cell] + 1
+                todo.append(nxt)
+    pickup = hexq.levels[0].exit_index[Exit((0, goal), PICKUP)]
+    E = hexq.E[(1, pickup)]
+    for s, a in env.visited:
+        if s[loc] == goal:
+            pytest.fail("the path to B is a shortest one")
+        if dist[after(s, a)[loc]] != dist[s[loc]] - 1:  # the detour starts here
+            shortest = [b for b in moves if dist[after(s, b)[loc]] == dist[s[loc]] - 1]
+            row = E[(0, s[loc])]
+            assert row[a] > 0 and shortest and all(row[b] == 0.0 for b in shortest)
+            return
 
 
 def test_taxi_xy_levels_y_then_x():

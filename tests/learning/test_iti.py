@@ -128,6 +128,44 @@ def test_leaf_counts_equal_the_empirical_ones(seed, n):
                 want[y] += 1
         assert list(counts) == want.tolist()
     assert sum(len(found) for _, found in tree.leaf_samples()) == n
+    for j in range(len(xs)):  # the tables of a variable's values against the class
+        for (path, table), (same, found) in zip(tree.leaf_tables(j), tree.leaf_samples(),
+                                                strict=True):
+            assert path == same
+            want = np.zeros((len(xs[j]), 3))
+            for s, y in found:
+                want[s[j], y] += 1
+            assert table.tolist() == want.tolist()
+
+
+def _predictions(model, a):
+    """What the model predicts after action ``a``: its trees (Trees compare by structure)."""
+    return ([model.cpt_tree(a, i) for i in range(len(model.variables))],
+            model.reward_tree(a), model.terminal_tree())
+
+
+@pytest.mark.parametrize("domain", ["coffee", "taxi-loc"])
+def test_an_update_reports_every_change_of_the_predicted_model(domain):
+    """update() False: the trees of the action are the same trees as before (so is the
+    terminal tree, and the other actions' trees are not touched); over a random walk both
+    answers occur, and on a deterministic domain most updates change nothing once learned."""
+    env = fest.make(domain)
+    model = ModelLearner(env.variables, env.actions)
+    rng = np.random.default_rng(0)
+    states = [s for s in env.valid_states() if not env.is_terminal(s)]
+    answers = []
+    for _ in range(1500):
+        s = states[rng.integers(len(states))]
+        a = int(rng.integers(len(env.actions)))
+        s2 = env.fmdp.sample(s, a, rng)
+        before = _predictions(model, a)
+        changed = model.update(s, a, env.fmdp.reward(s, a, s2), s2, env.is_terminal(s2))
+        if not changed:
+            assert _predictions(model, a) == before
+        answers.append(changed)
+    assert any(answers) and not all(answers)
+    if domain == "taxi-loc":
+        assert sum(answers[-300:]) < 60  # about 15 in 300: the model is learned
 
 
 def test_cpt_leaves_are_frequencies_and_unseen_leaves_persist():
@@ -213,7 +251,7 @@ def test_incremental_svi_on_the_true_model_gives_svis_values(domain):
     full = structured_value_iteration(env.fmdp)
     value = None
     for _ in range(full.iterations // 10 + 2):  # planning phases of 10 sweeps each
-        value, q = bellman_sweeps(env.fmdp, value, 10)
+        value, q, _, _ = bellman_sweeps(env.fmdp, value, 10)
     for s in env.valid_states():
         assert value.evaluate(s, env.variables) == pytest.approx(
             full.value.evaluate(s, env.variables), abs=1e-7)
