@@ -507,6 +507,7 @@ class ModelLearner:
         self.terminal = tree(2)
         self.first_state: Obs | None = None
         self.n_samples = 0
+        self._fmdp: FactoredMDP | None = None  # the last fmdp(), while no update changed it
 
     def update(self, s: Obs, a: int, r: float, s_next: Obs, terminated: bool) -> Change:
         """UPDATE-FMDP: add one observed transition to every tree it informs.
@@ -535,7 +536,10 @@ class ModelLearner:
         changes = [tree.add(s, s_next[i]) for i, tree in enumerate(self.cpts[a])]
         changes.append(self.rewards[a].add(s, self._reward_class(float(r))))
         changes.append(self.terminal.add(s_next, int(bool(terminated))))
-        return max(changes)
+        change = max(changes)
+        if change > Change.NONE:
+            self._fmdp = None
+        return change
 
     def _reward_class(self, r: float) -> int:
         if r not in self.reward_values:
@@ -587,15 +591,19 @@ class ModelLearner:
         """The learned model as a :class:`~fest.models.factored.FactoredMDP` (for SVI).
 
         Its start distribution is the first observed state (read lazily; planning never
-        reads it).
+        reads it). The same object again while no update changed the predictions (every
+        update since returned ``Change.NONE``) and ``gamma`` is the same.
         """
+        if self._fmdp is not None and self._fmdp.gamma == gamma:
+            return self._fmdp
         dbns = [ActionDBN(name, {v.name: self.cpt_tree(a, i)
                                  for i, v in enumerate(self.variables)})
                 for a, name in enumerate(self.actions)]
         rewards = {name: self.reward_tree(a) for a, name in enumerate(self.actions)}
         first = self.first_state or tuple(0 for _ in self.variables)
-        return FactoredMDP(self.variables, self.actions, dbns, rewards, gamma,
-                           terminal=self.terminal_tree(), initial=lambda: [(first, 1.0)])
+        self._fmdp = FactoredMDP(self.variables, self.actions, dbns, rewards, gamma,
+                                 terminal=self.terminal_tree(), initial=lambda: [(first, 1.0)])
+        return self._fmdp
 
 
 def _widen(tree: ITITree, n_classes: int) -> None:

@@ -258,3 +258,19 @@ def test_incremental_svi_on_the_true_model_gives_svis_values(domain):
         for a in env.actions:
             assert q[a].evaluate(s, env.variables) == pytest.approx(
                 full.q[a].evaluate(s, env.variables), abs=1e-7)
+
+
+def test_the_learned_model_is_rebuilt_only_when_an_update_changed_it():
+    """fmdp() is the same object after updates that changed nothing, a new one (with the new
+    prediction) after one that did, and after a change of gamma."""
+    model = ModelLearner([Variable("a", (0, 1))], ["stay"])
+    model.update((0,), 0, 0.0, (0,), False)
+    first = model.fmdp(0.9)
+    assert model.update((0,), 0, 0.0, (0,), False) == 0
+    assert model.fmdp(0.9) is first
+    assert model.fmdp(0.5) is not first
+    again = model.fmdp(0.9)
+    assert model.update((0,), 0, 0.0, (1,), False) > 0
+    changed = model.fmdp(0.9)
+    assert changed is not again
+    assert changed.transition((0,), 0) == [((0,), 2 / 3), ((1,), 1 / 3)]
