@@ -7,10 +7,13 @@ step, as the thesis describes them:
 - **acting**: epsilon-greedy on the current Q trees (ties uniformly at random);
 - **learning**: the observed ``(s, a, r, s')`` updates the ITI trees of the model
   (:class:`fest.learning.iti.ModelLearner`, UPDATE-FMDP);
-- **planning**: incremental SVI: every ``plan_every`` observations, at most ``max_sweeps``
-  Bellman backups of the last value tree on the learned model (:func:`bellman_sweeps`: SVI,
-  Regress and Merge of :mod:`fest.models.sdp`; the defaults, 100 and 10, are aGrUM's; the thesis and
-  the paper give none, docs/ambiguities.md#spiti).
+- **planning**: incremental SVI: at most ``max_sweeps`` Bellman backups of the last value
+  tree on the learned model (:func:`bellman_sweeps`: SVI, Regress and Merge of
+  :mod:`fest.models.sdp`), after every observation that showed the model something new and
+  every ``plan_every`` observations (``plan_every=1``: after every step, as the thesis
+  describes SDYNA; aGrUM's schedule is ``plan_every=100, max_sweeps=10,
+  plan_on_new=False``; the measurements behind the defaults are in
+  docs/ambiguities.md#spiti).
 
 SPITI is that instance: epsilon-greedy, ITI, SVI.
 """
@@ -36,14 +39,15 @@ from fest.settings import Settings, check_settings
 __all__ = ["MAX_SWEEPS", "PLAN_EVERY", "PLAN_ON_NEW", "SKIP_UNCHANGED", "SPITI", "THETA",
            "Backups", "bellman_sweeps"]
 
-#: Default number of observations between two planning phases.
+#: Default number of observations between two planning phases (aGrUM's).
 PLAN_EVERY = 100
-#: Default largest number of SVI sweeps per planning phase.
-MAX_SWEEPS = 10
-#: Default of ``plan_on_new``.
-PLAN_ON_NEW = False
-#: Default of ``skip_unchanged``.
-SKIP_UNCHANGED = False
+#: Default largest number of SVI sweeps per planning phase (aGrUM's is 10; see
+#: docs/ambiguities.md#spiti for the measurements behind 100).
+MAX_SWEEPS = 100
+#: Default of ``plan_on_new``: also plan after every observation that showed something new.
+PLAN_ON_NEW = True
+#: Default of ``skip_unchanged``: a phase that would give the same value is skipped.
+SKIP_UNCHANGED = True
 #: Default stopping threshold of a planning phase: a backup that changes the value by at
 #: most this ends it (SVI's default).
 THETA = 1e-8

@@ -148,3 +148,19 @@ def test_evaluation_is_greedy_whatever_epsilon_says() -> None:
     env.actions_taken.clear()
     learner.run_episode(seed=0)
     assert len(set(env.actions_taken)) > 1
+
+
+#: Episodes of the finishing test, and its bound: the working reading's max_steps.
+FINISH_EPISODES = 3
+FINISH_SETTINGS = READINGS["working"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("method", "domain"), PLANNED, ids=[f"{m}-{d}" for m, d in PLANNED])
+def test_every_learner_finishes_its_first_episodes(method: str, domain: str) -> None:
+    """With the settings the plans run (max_steps 10,000) and a fixed seed, no episode of the
+    first few reaches max_steps: the learner gets to the goal, it does not wander."""
+    learner = make_learner(method, domain, FINISH_SETTINGS, np.random.default_rng(0))
+    results = [learner.run_episode(seed=0 if e == 0 else None) for e in range(FINISH_EPISODES)]
+    assert not any(r.truncated for r in results), [r.steps for r in results]
+    assert all(r.steps < FINISH_SETTINGS.max_steps for r in results)

@@ -249,7 +249,7 @@ def test_exploration_interrupts_a_running_option_only_when_fair(planned_texdyna)
 def test_a_skipped_planning_phase_would_not_have_changed_the_value():
     env = fest.make("coffee")
     agent = SPITI(env, WORKING, rng=0, plan_every=1, skip_unchanged=True)
-    planned_every_step = SPITI(env, WORKING, rng=0, plan_every=1)
+    planned_every_step = SPITI(env, WORKING, rng=0, plan_every=1, skip_unchanged=False)
     skipped = 0
     observe = agent.observe
 
