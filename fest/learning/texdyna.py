@@ -382,7 +382,10 @@ class TeXDYNA(SPITI):
 
         An option is chosen greedily only when its :meth:`option_value` beats every
         primitive's Q by more than ``TIE_TOLERANCE`` (ties among such options at random);
-        otherwise the best primitive (ties at random).
+        otherwise the best primitive (ties at random). When the last planning phase
+        converged, options are not valued: the value is then the optimal value of the
+        learned model, which no option's value exceeds (``Q*(s, o) <= V*(s)``), so the
+        best primitive is chosen (docs/ambiguities.md#texdyna).
         """
         labels = self.env.decode(s)
         running = self._running is not None and self._still_running(labels)
@@ -398,7 +401,7 @@ class TeXDYNA(SPITI):
             if pick < len(q):
                 return self._primitive(labels, pick)
             return self._start(available[pick - len(q)], labels)
-        values = [self.option_value(o, s) for o in available]
+        values = [] if self._converged else [self.option_value(o, s) for o in available]
         top = max(q)
         if values and max(values) > top + TIE_TOLERANCE:
             best = [o for o, v in zip(available, values, strict=True) if v == max(values)]

@@ -301,3 +301,20 @@ def test_texdyna_finishes_every_episode_and_learns_the_optimum(domain, episodes)
         assert np.mean([r.steps for r in greedy]) <= 1.25 * _expected_optimal_steps(env)
     else:
         assert {r.steps for r in greedy} == {shortest_steps(env)}
+
+
+def test_after_a_converged_plan_options_are_not_valued(planned_texdyna):
+    """An option worth more than every primitive starts when the last plan had not
+    converged; after a converged plan (V optimal on the learned model, which no option
+    beats) the best primitive is taken and no option is valued."""
+    agent, states = planned_texdyna
+    agent.q_trees = {a: Tree.leaf(0.0) for a in agent.env.actions}
+    agent._q_memo = {}
+    valued = []
+    agent.option_value = lambda option, s: valued.append(option) or 1.0
+    s = next(s for s in states
+             if any(o.initiation(agent.env.decode(s)) for o in agent.options.values()))
+    for converged in (False, True):
+        agent._converged, agent._running, valued[:] = converged, None, []
+        agent.choose(s, 0.0)
+        assert (agent._running is not None) == (not converged) == bool(valued)
