@@ -26,6 +26,7 @@ from fest.experiments.reproduction import (
     REPRODUCE_DOMAINS,
     RESULTS_FILE,
     STRUCTURE_DOMAINS,
+    STRUCTURE_READING,
     Plan,
     check_separate,
     export_notebook_results,
@@ -101,7 +102,8 @@ def _plan_of(args: argparse.Namespace) -> Plan:
         caps = dict.fromkeys(READINGS, args.max_steps)
     return Plan(runs=base.runs if args.runs is None else args.runs,
                 episodes=base.episodes if args.episodes is None else args.episodes,
-                seed=args.seed, max_steps=caps, pairing=args.pairing)
+                seed=args.seed, max_steps=caps, pairing=args.pairing,
+                structure_runs=base.structure_runs if args.runs is None else None)
 
 
 def _check_from_results(args: argparse.Namespace, results_dir: Path) -> None:
@@ -127,7 +129,10 @@ def _announce(plan: Plan, args: argparse.Namespace, results_dir: Path, figures_d
                                              else "")
         structure = [d for d in learned if d in STRUCTURE_DOMAINS]
         if structure:
-            methods += f"; spiti, texdyna on {', '.join(structure)}"
+            reading = STRUCTURE_READING if STRUCTURE_READING in args.readings \
+                else args.readings[0]
+            methods += (f"; spiti, texdyna on {', '.join(structure)} "
+                        f"({plan.structure_runs or plan.runs} runs, {reading} reading)")
         print(f"  then learning on {', '.join(learned)} with {methods}; "
               f"readings {', '.join(args.readings)}; {plan.runs} runs x {plan.episodes} "
               f"episodes, seed {plan.seed}, {args.workers} worker(s)")

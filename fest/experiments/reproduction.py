@@ -48,6 +48,7 @@ __all__ = [
     "RESULTS_FILE",
     "STRUCTURE_DOMAINS",
     "STRUCTURE_METHODS",
+    "STRUCTURE_READING",
     "THRESHOLD_DOMAINS",
     "THRESHOLD_FACTORS",
     "THRESHOLD_METHODS",
@@ -77,6 +78,10 @@ BASE_METHODS = ("q", "est", "fest")
 STRUCTURE_METHODS = ("spiti", "texdyna")
 #: Where they run: the domains of Fig. 4.21's comparison and two of Chapter 4.
 STRUCTURE_DOMAINS = ("coffee", "taxi", "taxi-loc")
+#: The reading they run under when it is chosen (else the first chosen one): they read only
+#: epsilon, gamma and max_steps, which the readings of Table 4.1 share, so a second reading
+#: would repeat the same runs.
+STRUCTURE_READING = "working"
 
 #: The pruning-threshold sweep: psi_threshold and xi_threshold (Table 4.1) both scaled by
 #: each factor, for these methods on these domains, under this reading (x1 is the reading's
@@ -121,6 +126,9 @@ class Plan:
         Caps of ``Settings.max_steps`` per reading (a reading not listed keeps its own).
     pairing : {"paired", "unpaired"}
         How the runs of different methods share randomness (default "paired").
+    structure_runs : int, optional
+        Runs of SPITI and TeXDYNA (:data:`STRUCTURE_METHODS`; default ``runs``). Their runs
+        are paired with the first runs of the other methods.
 
     Examples
     --------
@@ -135,10 +143,13 @@ class Plan:
     seed: int = 0
     max_steps: Mapping[str, int] = field(default_factory=dict)
     pairing: str = "paired"
+    structure_runs: int | None = None
 
     def __post_init__(self) -> None:
         for name in ("runs", "episodes"):
             check_int(name, getattr(self, name), minimum=1)
+        if self.structure_runs is not None:
+            check_int("structure_runs", self.structure_runs, minimum=1)
         check_int("seed", self.seed, minimum=0)
         check_pairing(self.pairing)
         object.__setattr__(self, "max_steps", dict(self.max_steps))
@@ -148,8 +159,8 @@ class Plan:
         """'quick' or 'full' if this is that plan (seed aside), else 'custom'."""
         for name in ("quick", "full"):
             known = PLANS[name]
-            if (self.runs, self.episodes, self.max_steps) == \
-                    (known.runs, known.episodes, known.max_steps):
+            if (self.runs, self.episodes, self.max_steps, self.structure_runs) == \
+                    (known.runs, known.episodes, known.max_steps, known.structure_runs):
                 return name
         return "custom"
 
@@ -164,9 +175,10 @@ class Plan:
                                                                            settings.max_steps))
 
 
-#: The thesis' size and the quick one (a 300-step cap keeps the literal taxi runs in budget).
+#: The thesis' size and the quick one (a 300-step cap keeps the literal taxi runs in budget;
+#: 3 runs of SPITI and TeXDYNA, whose taxi runs take seconds each, keep ``make run`` short).
 PLANS = {"full": Plan(runs=100, episodes=50),
-         "quick": Plan(runs=10, episodes=50, max_steps={"literal": 300})}
+         "quick": Plan(runs=10, episodes=50, max_steps={"literal": 300}, structure_runs=3)}
 
 
 def plan_jobs(plan: Plan, domains: Iterable[str] = CHAPTER4_DOMAINS,
@@ -176,7 +188,8 @@ def plan_jobs(plan: Plan, domains: Iterable[str] = CHAPTER4_DOMAINS,
 
     coffee, taxi and room get Q, EST and factored-EST; taxi-loc (Fig. 4.21) gets them and
     HEXQ. After the Chapter 4 jobs of a reading come SPITI and TeXDYNA
-    (:data:`STRUCTURE_METHODS`) on coffee, taxi and taxi-loc, and, under
+    (:data:`STRUCTURE_METHODS`, ``plan.structure_runs`` runs) on coffee, taxi and taxi-loc,
+    under :data:`STRUCTURE_READING` only (or the first reading if it is not chosen), and, under
     :data:`THRESHOLD_READING`, the pruning-threshold jobs (:data:`THRESHOLD_FACTORS` other
     than 1, :func:`threshold_label`). Other domains are ignored. Every job uses the plan's
     pairing and records the structures' bytes.
@@ -211,12 +224,16 @@ def plan_jobs(plan: Plan, domains: Iterable[str] = CHAPTER4_DOMAINS,
             f"unknown method(s) {unknown}; expected some of {sorted(METHODS)}")
     jobs = []
     chosen = [d for d in CHAPTER4_DOMAINS if d in set(domains)]
+    readings = list(readings)
+    structure_reading = STRUCTURE_READING if STRUCTURE_READING in readings else \
+        next(iter(readings), None)
     for reading in readings:
         settings = plan.settings(reading)
         runs = [(reading, settings, d, m) for d in chosen
                 for m in ((*BASE_METHODS, "hexq") if d == "taxi-loc" else BASE_METHODS)]
-        runs += [(reading, settings, d, m) for d in chosen if d in STRUCTURE_DOMAINS
-                 for m in STRUCTURE_METHODS]
+        if reading == structure_reading:
+            runs += [(reading, settings, d, m) for d in chosen if d in STRUCTURE_DOMAINS
+                     for m in STRUCTURE_METHODS]
         if reading == THRESHOLD_READING:
             for factor in THRESHOLD_FACTORS:
                 if factor == 1:
@@ -225,7 +242,8 @@ def plan_jobs(plan: Plan, domains: Iterable[str] = CHAPTER4_DOMAINS,
                                           xi_threshold=settings.xi_threshold * factor)
                 runs += [(threshold_label(reading, factor), scaled, d, m) for d in chosen
                          if d in THRESHOLD_DOMAINS for m in THRESHOLD_METHODS]
-        jobs += [Job(d, m, plan.runs, plan.episodes, plan.seed, s, reading=label,
+        jobs += [Job(d, m, plan.structure_runs or plan.runs if m in STRUCTURE_METHODS
+                     else plan.runs, plan.episodes, plan.seed, s, reading=label,
                      pairing=plan.pairing, measure_bytes=True)
                  for label, s, d, m in runs if keep is None or m in keep]
     return jobs

@@ -5,10 +5,13 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
+import fest
 from fest.errors import InvalidSettingsError
 from fest.experiments import reproduction as P
+from fest.learning.methods import make_learner
 from fest.settings import READINGS
 
 
@@ -19,10 +22,18 @@ def test_plans_and_jobs() -> None:
     assert quick.settings("working") == READINGS["working"]
     assert P.Plan(runs=100, episodes=50, seed=3).size == "full"
     jobs = P.plan_jobs(quick, ["coffee", "taxi-loc"], ["literal"])
-    assert [(j.domain, j.method, j.settings.max_steps) for j in jobs] == [
-        ("coffee", m, 300) for m in ("q", "est", "fest")] + [
-        ("taxi-loc", m, 300) for m in ("q", "est", "fest", "hexq")] + [
-        (d, m, 300) for d in ("coffee", "taxi-loc") for m in ("spiti", "texdyna")]
+    assert [(j.domain, j.method, j.settings.max_steps, j.runs) for j in jobs] == [
+        ("coffee", m, 300, 10) for m in ("q", "est", "fest")] + [
+        ("taxi-loc", m, 300, 10) for m in ("q", "est", "fest", "hexq")] + [
+        (d, m, 300, 3) for d in ("coffee", "taxi-loc") for m in ("spiti", "texdyna")]
+    # SPITI and TeXDYNA read only what the readings share: they run under one of them
+    both = P.plan_jobs(quick, ["coffee"], ["literal", "working"])
+    assert [(j.reading, j.method) for j in both if j.method in P.STRUCTURE_METHODS] == [
+        ("working", "spiti"), ("working", "texdyna")]
+    used = {name: {getattr(READINGS[r], name) for r in READINGS}
+            for name in ("epsilon", "gamma", "max_steps")}
+    assert all(len(values) == 1 for values in used.values()), used
+    assert P.Plan(runs=10, episodes=50, max_steps={"literal": 300}).size == "custom"
     with pytest.raises(InvalidSettingsError, match="runs"):
         P.Plan(runs=0, episodes=5)
     with pytest.raises(InvalidSettingsError, match="reading"):
@@ -55,3 +66,14 @@ def test_expected_seconds_come_from_the_last_run_of_the_same_jobs(tmp_path, monk
     alone, _ = P.expected_seconds(quick, P.plan_jobs(quick), 1, tmp_path)
     pair, source = P.expected_seconds(quick, P.plan_jobs(quick), 2, tmp_path)
     assert alone == 2 * pair == P.QUICK_REFERENCE["seconds"] * 2 and "measured" in source
+
+
+@pytest.mark.parametrize("method", ["spiti", "texdyna"])
+def test_structure_learners_run_alike_under_every_reading(method) -> None:
+    """Why the plan runs SPITI and TeXDYNA under one reading only."""
+    steps = {}
+    for reading, settings in READINGS.items():
+        learner = make_learner(method, fest.make("coffee"), settings, np.random.default_rng(5))
+        steps[reading] = [learner.run_episode(seed=1 if e == 0 else None).steps
+                          for e in range(4)]
+    assert len({tuple(s) for s in steps.values()}) == 1, steps
