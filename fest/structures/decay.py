@@ -19,14 +19,16 @@ from __future__ import annotations
 import heapq
 import math
 from array import array
-from collections.abc import Hashable
-from typing import Any, NamedTuple
+from collections.abc import Hashable, Iterable
+from typing import Any, NamedTuple, TypeVar
 
 from fest.checks import check_int, is_int, is_real
 from fest.errors import InvalidModelError, InvalidSettingsError
 
 __all__ = ["DECAY_MODES", "DecayedValue", "LazyDecay", "RawSlots", "Saved", "check_decay",
-           "restore", "saved"]
+           "decay_eagerly", "restore", "saved"]
+
+K = TypeVar("K")
 
 #: How a structure decays psi and xi: every value at every update, or on read.
 DECAY_MODES = ("eager", "lazy")
@@ -44,6 +46,41 @@ def check_decay(decay: float, threshold: float, name: str = "decay") -> None:
         raise InvalidSettingsError(f"{name} must be in (0, 1], got {decay!r}")
     if not is_real(threshold) or not threshold >= 0.0:
         raise InvalidSettingsError(f"threshold must be >= 0, got {threshold!r}")
+
+
+def decay_eagerly(pairs: Iterable[tuple[K, Any]], decay: float, threshold: float) -> list[K]:
+    """The eager decay rule: multiply every xi by ``decay``; the keys of those now below.
+
+    Alg. 5 (UPDATE-NODE of an EST continuation), Alg. 10 lines 9-10 (graph entries) and
+    Alg. 15 lines 17-19 (decision-tree leaves) all read ``xi = xi * xi_decay`` and delete
+    below ``xi_threshold`` (strictly); this is that rule, written once. The caller deletes
+    the items of the returned keys.
+
+    Parameters
+    ----------
+    pairs : iterable of (key, item)
+        The items (with a writable ``xi``) and the keys they are deleted by.
+    decay : float
+    threshold : float
+
+    Returns
+    -------
+    list
+        The keys of the items whose decayed xi is below ``threshold``, in ``pairs`` order.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> items = {"a": SimpleNamespace(xi=1.0), "b": SimpleNamespace(xi=0.5)}
+    >>> decay_eagerly(items.items(), 0.5, threshold=0.3), items["b"].xi
+    (['b'], 0.25)
+    """
+    expired = []
+    for key, item in pairs:
+        item.xi *= decay
+        if item.xi < threshold:
+            expired.append(key)
+    return expired
 
 
 class LazyDecay:

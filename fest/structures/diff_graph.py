@@ -29,7 +29,7 @@ import networkx as nx
 
 from fest.checks import is_int
 from fest.errors import InvalidModelError, InvalidStateError
-from fest.structures.decay import check_decay
+from fest.structures.decay import check_decay, decay_eagerly
 from fest.structures.initial_tree import StoredValue, value_label
 
 __all__ = ["EMPTY", "DifferenceGraph", "Entry", "GraphNode"]
@@ -411,15 +411,11 @@ class DifferenceGraph:
             check_decay(xi_decay, threshold, "xi_decay")
         removed = []
         for node in self.nodes.values():  # line 4
-            for k, entry in list(node.D.items()):  # line 5
-                if entry.link in LS:  # lines 6-8
-                    del node.D[k]
-                    removed.append(entry)
-                    continue
-                entry.xi *= xi_decay  # line 9
-                if entry.xi < threshold:  # lines 10-12
-                    del node.D[k]
-                    removed.append(entry)
+            D = node.D
+            if LS:  # lines 5-8: the entries linked to a deleted predecessor go undecayed
+                removed.extend(D.pop(k) for k in [k for k, e in D.items() if e.link in LS])
+            # lines 9-12
+            removed.extend(D.pop(k) for k in decay_eagerly(D.items(), xi_decay, threshold))
         for entry in removed:
             self._count_entry(entry.diff, -1)
         self.prune_nodes()

@@ -20,7 +20,14 @@ import networkx as nx
 
 from fest.errors import InvalidActionError, InvalidModelError
 from fest.settings import Settings, check_settings
-from fest.structures.decay import DecayedValue, LazyDecay, RawSlots, Saved, restore
+from fest.structures.decay import (
+    DecayedValue,
+    LazyDecay,
+    RawSlots,
+    Saved,
+    decay_eagerly,
+    restore,
+)
 from fest.structures.history import History, ProbableHistories, check_history, probable_paths
 from fest.structures.packed import PackedEST
 from fest.structures.sequence import Node, SequenceBase, SequenceStructure
@@ -244,11 +251,9 @@ class ExtendedSequenceTree(SequenceBase):
                     del node.children[a]
                     continue
                 child = edge.child
-                for s in list(child.continuation):
-                    entry = child.continuation[s]
-                    entry.xi *= st.xi_decay
-                    if entry.xi < st.xi_threshold:
-                        del child.continuation[s]
+                for s in decay_eagerly(child.continuation.items(), st.xi_decay,
+                                       st.xi_threshold):
+                    del child.continuation[s]
                 if not child.continuation:
                     del node.children[a]
                     continue

@@ -18,7 +18,7 @@ import networkx as nx
 
 from fest.checks import check_int, is_int
 from fest.errors import InvalidStateError
-from fest.structures.decay import check_decay
+from fest.structures.decay import check_decay, decay_eagerly
 
 __all__ = ["InitialStateTree", "Leaf", "StartStore", "StoredValue", "value_label"]
 
@@ -168,11 +168,7 @@ class StartStore:
         """
         if check:
             check_decay(xi_decay, threshold, "xi_decay")
-        LS = []
-        for leaf in list(self.leaves()):
-            leaf.xi *= xi_decay
-            if leaf.xi < threshold:
-                LS.append(leaf)
+        LS = decay_eagerly(((leaf, leaf) for leaf in self.leaves()), xi_decay, threshold)
         for leaf in LS:
             self.prune(leaf)
         return LS
