@@ -238,6 +238,7 @@ class DeltaStarts(StartStore):
     __slots__ = ("_leaves", "n_variables", "new_leaf", "records")
 
     n_edges = 0  # no tree edges
+    LEAF_UNITS = 3  # xi, R and the link to its record
 
     def __init__(self, n_variables: int, records: StartRecords,
                  new_leaf: Callable[[State, float], Leaf] = Leaf) -> None:
@@ -277,6 +278,17 @@ class DeltaStarts(StartStore):
         else:
             leaf.visit(R, alpha)
         return leaf
+
+    def add_start(self, states: Sequence[State], diffs: Sequence[Diff], first: int, R: float,
+                  alpha: float) -> Leaf:
+        """Add or visit ``states[first]`` as a delta from the episode's previous state."""
+        after = (states[first - 1], diffs[first - 1]) if first > 0 else None
+        return self.insert(states[first], R, alpha, after=after)
+
+    def release(self) -> None:
+        """Release the records of every leaf (the store's node is removed)."""
+        for leaf in self.leaves():
+            self.prune(leaf)
 
     def prune(self, leaf: Leaf) -> None:
         """Delete a leaf; its record goes when nothing else links to it."""

@@ -32,7 +32,7 @@ from fest.errors import InvalidModelError, InvalidStateError
 from fest.structures.decay import check_decay, decay_eagerly
 from fest.structures.initial_tree import StoredValue, value_label
 
-__all__ = ["EMPTY", "DifferenceGraph", "Entry", "GraphNode"]
+__all__ = ["EMPTY", "DifferenceGraph", "Entry", "GraphNode", "InternedDifferenceGraph"]
 
 Label = tuple[int, ...]
 Diff = tuple[tuple[int, int], ...]
@@ -139,9 +139,19 @@ class DifferenceGraph:
         # kept by every change, so that a structure's size is O(1) to read
         self._n_links = self._n_entries = self._n_diff_refs = 0
 
+    #: Units of a graph node by the unit rule: its label (variable, value).
+    NODE_UNITS = 2
+
     def __len__(self) -> int:
         """Number of graph nodes."""
         return len(self.nodes)
+
+    @property
+    def units(self) -> int:
+        """Units of the graph's own items (counters: O(1)): :attr:`NODE_UNITS` a node, 1 a
+        link, 3 an entry (link, R, xi) and :attr:`n_diff_refs` (docs/internals.md#size-units)."""
+        return (self.NODE_UNITS * len(self.nodes) + self._n_links + 3 * self._n_entries
+                + self._n_diff_refs)
 
     @property
     def n_links(self) -> int:
@@ -464,3 +474,14 @@ class DifferenceGraph:
                     before = len(node._out)
                     node._out = tuple(target for target in node._out if target not in E)
                     self._n_links -= before - len(node._out)
+
+
+class InternedDifferenceGraph(DifferenceGraph):
+    """A difference graph whose node labels count as one reference to an interned label.
+
+    The same graph; only the unit rule differs (Factored-EST with delta-coded starts counts
+    the interned labels once for the whole structure: docs/internals.md#delta-starts).
+    """
+
+    __slots__ = ()
+    NODE_UNITS = 1

@@ -14,7 +14,9 @@ instead of O(size) (docs/internals.md#decay).
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from functools import partial
+from typing import Any, ClassVar
 
 import networkx as nx
 
@@ -30,7 +32,7 @@ from fest.structures.decay import (
 )
 from fest.structures.history import History, ProbableHistories, check_history, probable_paths
 from fest.structures.packed import PackedEST
-from fest.structures.sequence import Node, SequenceBase, SequenceStructure
+from fest.structures.sequence import EagerBook, LazyBook, Node, SequenceBase, SequenceStructure
 
 __all__ = ["Cursor", "ESTNode", "ExtendedSequenceTree", "update_tree"]
 
@@ -111,6 +113,58 @@ class Cursor:
         return best[0]
 
 
+class ESTEagerBook(EagerBook):
+    """Eager decay of an EST: plain tuples, and :meth:`ExtendedSequenceTree._update_node`."""
+
+    @staticmethod
+    def new_tuple(est: ExtendedSequenceTree, node: ESTNode, state: State, R: float) -> _Tuple:
+        """A tuple ``<state, 1, R>``."""
+        return _Tuple(R)
+
+    @staticmethod
+    def update(est: ExtendedSequenceTree) -> None:
+        """Alg. 5's UPDATE-NODE, every value at once."""
+        est._update_node()
+
+
+class ESTLazyBook(LazyBook):
+    """Lazy decay of an EST: tuples whose xi decays on read, updates from the queues."""
+
+    @staticmethod
+    def new_tuple(est: ExtendedSequenceTree, node: ESTNode, state: State, R: float) -> _Tuple:
+        """A tuple ``<state, 1, R>`` whose xi decays on read; it knows its node and state."""
+        return _LazyTuple(R, est._xi, node, state)
+
+    @classmethod
+    def update(cls, est: ExtendedSequenceTree) -> None:
+        """UPDATE-NODE from the expiry queues: remove what the eager update removes.
+
+        Eager removes, in one update, every edge whose psi falls below its threshold (with
+        its subtree), every tuple whose xi does, and every node left with an empty
+        continuation (with its edge and subtree). That set does not depend on the order of
+        the removals, so it is built here from what expires at this update.
+        """
+        forget = partial(cls.forget, est)
+        for edge in est._psi.advance():
+            if edge.parent is not None:  # not gone with an ancestor
+                est._remove(edge, forget)
+        for entry in est._xi.advance():
+            node = entry.node
+            if node.continuation.get(entry.state) is entry:  # not gone with a subtree
+                del node.continuation[entry.state]
+                est._units -= len(entry.state) + 2
+                if not node.continuation:
+                    est._remove(node.up, forget)
+
+    @staticmethod
+    def forget(est: ExtendedSequenceTree, node: ESTNode) -> None:
+        """Take the tuples of a removed node out of the queue."""
+        for state, entry in node.continuation.items():
+            est._xi.forget(entry)
+            est._units -= len(state) + 2
+        node.continuation = {}  # marks its tuples as removed
+
+
 class ExtendedSequenceTree(SequenceBase):
     """Extended Sequence Tree (Sec. 2.3.1): ADD-HISTORY and UPDATE-NODE of Alg. 5.
 
@@ -152,6 +206,8 @@ class ExtendedSequenceTree(SequenceBase):
     >>> lazy.update(); lazy.paths()
     {(3,): (0.5, {(0, 0): (0.99, 1.0)})}
     """
+
+    BOOKS: ClassVar[Mapping[str, Any]] = {"eager": ESTEagerBook, "lazy": ESTLazyBook}
 
     def __init__(self, settings: Settings, decay_mode: str = "eager") -> None:
         super().__init__(settings, decay_mode)
@@ -225,21 +281,23 @@ class ExtendedSequenceTree(SequenceBase):
 
     def _new_tuple(self, node: ESTNode, state: State, R: float) -> _Tuple:
         """A new tuple ``<state, 1, R>`` for ``node``'s continuation."""
-        return _LazyTuple(R, self._xi, node, state) if self.decay_mode == "lazy" else _Tuple(R)
+        return self._book.new_tuple(self, node, state, R)
 
     def update(self) -> None:
-        """UPDATE-NODE of the root (Alg. 5 line 6), eager: decay every value and prune.
+        """UPDATE-NODE of the root (Alg. 5 line 6): decay every value and prune.
 
         Every edge's psi is multiplied by ``psi_decay`` and every tuple's xi by ``xi_decay``.
         An edge with psi below ``psi_threshold`` is deleted with its subtree; a tuple with xi
         below ``xi_threshold`` is deleted, and a node whose continuation becomes empty is
         deleted with its subtree and its parent edge. "Below" is strict (< threshold).
 
-        With ``decay_mode="lazy"`` the same items are removed (:meth:`_update_lazy`).
+        With ``decay_mode="lazy"`` the same items are removed from the expiry queues
+        (:class:`ESTLazyBook`).
         """
-        if self.decay_mode == "lazy":
-            self._update_lazy()
-            return
+        self._book.update(self)
+
+    def _update_node(self) -> None:
+        """UPDATE-NODE as Alg. 5 reads it: every value decays now (eager decay)."""
         st = self.settings
         stack = [self.root]
         while stack:  # iterative: paths can be longer than Python's recursion limit
@@ -259,32 +317,6 @@ class ExtendedSequenceTree(SequenceBase):
                     continue
                 stack.append(child)
         self._units = self._count()["total"]  # eager decay visits everything anyway
-
-    def _update_lazy(self) -> None:
-        """UPDATE-NODE from the expiry queues: remove what the eager update removes.
-
-        Eager removes, in one update, every edge whose psi falls below its threshold (with
-        its subtree), every tuple whose xi does, and every node left with an empty
-        continuation (with its edge and subtree). That set does not depend on the order of
-        the removals, so it is built here from what expires at this update.
-        """
-        for edge in self._psi.advance():
-            if edge.parent is not None:  # not gone with an ancestor
-                self._remove(edge, self._forget)
-        for entry in self._xi.advance():
-            node = entry.node
-            if node.continuation.get(entry.state) is entry:  # not gone with a subtree
-                del node.continuation[entry.state]
-                self._units -= len(entry.state) + 2
-                if not node.continuation:
-                    self._remove(node.up, self._forget)
-
-    def _forget(self, node: ESTNode) -> None:
-        """Take the tuples of a removed node out of the queue."""
-        for state, entry in node.continuation.items():
-            self._xi.forget(entry)
-            self._units -= len(state) + 2
-        node.continuation = {}  # marks its tuples as removed
 
     def restore_child(self, parent: ESTNode, action: int, psi: Saved,
                       continuation: Sequence[tuple[State, Saved, float]]) -> ESTNode:

@@ -21,12 +21,8 @@ It has the interface of :class:`fest.structures.est.ExtendedSequenceTree` (docs/
 
 from __future__ import annotations
 
-from collections import defaultdict
-from collections.abc import Iterable, Iterator, Mapping, Sequence
-from functools import partial
-from typing import Any
-
-import networkx as nx
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from typing import Any, ClassVar
 
 from fest.checks import check_int, is_int
 from fest.errors import (
@@ -36,28 +32,28 @@ from fest.errors import (
     InvalidStateError,
 )
 from fest.settings import Settings
-from fest.structures.decay import Saved, restore
-from fest.structures.delta_starts import DeltaStarts, StartRecords
-from fest.structures.diff_graph import EMPTY, DifferenceGraph, Entry
+from fest.structures.diff_graph import EMPTY
+from fest.structures.factored_decay import FactoredEagerBook, FactoredLazyBook
+from fest.structures.factored_io import FactoredIO
 from fest.structures.factored_parts import (
+    LINKINGS,
     Continuation,
     DiffNode,
     FactoredCursor,
-    LazyEntry,
-    LazyLeaf,
+    Linking,
     TreeNode,
     children_containing,
     conflation_counts,
     continuations,
-    next_link,
 )
+from fest.structures.factored_starts import START_STORES
 from fest.structures.history import (
     History,
     ProbableHistories,
     check_history,
     history_diff,
 )
-from fest.structures.initial_tree import InitialStateTree, Leaf, StoredValue
+from fest.structures.initial_tree import StoredValue
 from fest.structures.packed import PackedFactoredEST
 from fest.structures.sequence import Node, SequenceBase
 
@@ -73,7 +69,7 @@ State = tuple[int, ...]
 Diff = tuple[tuple[int, int], ...]
 
 
-class FactoredEST(SequenceBase):
+class FactoredEST(SequenceBase, FactoredIO):
     """Factored Extended Sequence Tree (Alg. 12 add, Alg. 15 update).
 
     Parameters
@@ -115,6 +111,7 @@ class FactoredEST(SequenceBase):
     --------
     fest.structures.est.ExtendedSequenceTree : the unfactored tree (Alg. 5), with the same
         read API.
+    fest.structures.factored_io.FactoredIO : its restore methods and :meth:`to_networkx`.
 
     Examples
     --------
@@ -130,6 +127,9 @@ class FactoredEST(SequenceBase):
     {'edges': 9, 'tree_edges': 4, 'leaves': 2, 'graph_nodes': 4, 'graph_links': 0, \
 'entries': 6, 'entry_diffs': 0}
     """
+
+    BOOKS: ClassVar[Mapping[str, Any]] = {"eager": FactoredEagerBook,
+                                          "lazy": FactoredLazyBook}
 
     def __init__(self, settings: Settings, mode: str = "thesis",
                  variables: Sequence[Any] | None = None, decay_mode: str = "eager",
@@ -155,18 +155,19 @@ class FactoredEST(SequenceBase):
             tuple(len(v.values) for v in self.variables)
         self.root: Node[TreeNode] = Node()
         self._labels: dict[tuple[int, ...], tuple[int, ...]] = {}  # interned graph labels
-        self._records = StartRecords(self._labels) if starts == "delta" else None
-        # units of a graph node: (variable, value), or one reference to an interned label
-        self._node_units = 1 if starts == "delta" else 2
+        # the start store (:mod:`fest.structures.factored_starts`): a class, stores nothing
+        self._store_kind = START_STORES[starts]
+        self._records = self._store_kind.new_records(self._labels)
         # the entries of every graph: one maker for all graphs, not a closure per graph (the
-        # structure tells a lazy entry its node and graph node when it stores it)
-        self._new_entry: Any = Entry
-        if decay_mode == "lazy":
-            self._new_entry = partial(LazyEntry, clock=self._xi)
-            # link -> the entries linked to it, removed with it (Alg. 15's LS); a defaultdict
-            # makes a link's dict only when its first entry comes (setdefault(link, {})
-            # would build a dict at every new entry)
-            self._dependents: defaultdict[object, dict[Entry, None]] = defaultdict(dict)
+        # decay book tells a lazy entry its node and graph node when it is stored)
+        self._book.prepare(self)
+
+    # -- the strategies of the modes (classes: a structure stores none of them) ----------
+    @property
+    def _linking(self) -> Linking:
+        """The linking mode (:class:`~fest.structures.factored_parts.ThesisLinking` or
+        :class:`~fest.structures.factored_parts.ExactLinking`)."""
+        return LINKINGS[self.mode]
 
     # -- validation ---------------------------------------------------------------------
     def _check_state(self, state: Sequence[int]) -> State:
@@ -252,95 +253,57 @@ class FactoredEST(SequenceBase):
         difference set into its state is ``D[path[j - 1]]``.
         """
         alpha = self.settings.alpha
+        linking, book = self._linking, self._book
         first = path[0]
-        a1 = A[first]
-        edge = self.root.children.get(a1)
-        if edge is not None:  # lines 8-15
-            edge.psi += 1.0
-        else:  # lines 16-20
-            edge = self._link(self.root, a1, self._new_tree())
-            self._units += 3
-        tree = edge.child.content
-        n_before = len(tree)
-        if self._records is None:
-            units = tree.n_edges + n_before
-            leaf = tree.insert(states[first], G[first], alpha, check=False)
-            if len(tree) != n_before:
-                self._units += 2 * (tree.n_edges + len(tree) - units)
-        else:  # the start state as a delta from the episode's previous state
-            after = (states[first - 1], D[first - 1]) if first > 0 else None
-            leaf = tree.insert(states[first], G[first], alpha, after=after)
-            self._units += 3 * (len(tree) - n_before)
-        current, link, before = edge.child, leaf, first  # lines 21-22
-        # entry_key and next_link of the mode, inlined: this loop runs once per stored step
-        exact, lazy = self.mode == "exact", self.decay_mode == "lazy"
-        node_units = self._node_units
+        current = self._follow(self.root, A[first], self._new_tree)  # lines 7-9, 16-20
+        store = current.content
+        units = store.units
+        link = store.add_start(states, D, first, G[first], alpha)  # lines 10-15, 18-19
+        self._units += store.units - units
+        before = first  # lines 21-22
         for p in path[1:]:  # line 23 (the states s_2 .. s_{t-1})
-            a_i, diff = A[p], D[before]
-            edge = current.children.get(a_i)
-            if edge is not None:  # line 24
-                edge.psi += 1.0  # line 25
-            else:  # lines 32-36
-                edge = self._link(current, a_i, self._new_graph())
-                self._units += 3
-            graph = edge.child.content
-            key = diff if exact else None
+            diff = D[before]
+            node = self._follow(current, A[p], self._new_graph)  # lines 24-25, 32-36
+            graph = node.content
+            key = linking.key(diff)
             entry = graph.find(diff, link, key, check=False)  # diff: built by state_diff
-            if entry is not None:  # lines 26-28 (StoredValue.visit)
-                entry.xi += 1.0
-                entry.R += alpha * (G[p] - entry.R)
-            else:  # line 30 with R[i]
-                units = (node_units * len(graph.nodes) + graph.n_links + 3 * graph.n_entries
-                         + graph.n_diff_refs)
+            if entry is None:  # line 30, with R[i]
+                units = graph.units
                 entry, created = graph.add(diff, link, G[p], key, check=False)
-                self._units += (node_units * len(graph.nodes) + graph.n_links
-                                + 3 * graph.n_entries + graph.n_diff_refs - units)
-                if not created:  # the last node already held this link: one entry per link
+                self._units += graph.units - units
+                if created:
+                    book.entry_stored(self, node, entry, diff[-1] if diff else EMPTY)
+                else:  # the last node already held this link: one entry per link
                     entry.visit(G[p], alpha)
-                elif lazy:
-                    entry.label, entry.node = diff[-1] if diff else EMPTY, edge.child
-                    self._dependents[link][entry] = None
-            current, before = edge.child, p  # line 37
-            if exact:
-                link = entry
+            else:  # lines 26-28
+                entry.visit(G[p], alpha)
+            current, before = node, p  # line 37
+            link = linking.next_link(link, entry)
 
-    def _graph_units(self, graph: DifferenceGraph) -> int:
-        """Units of a graph's own items (its counters: O(1))."""
-        return (self._node_units * len(graph) + graph.n_links + 3 * graph.n_entries
-                + graph.n_diff_refs)
-
-    def _content_units(self, node: TreeNode | DiffNode) -> int:
-        """Units of what a node stores besides its edge: tree edges and leaves (with their
-        record links under delta-coded starts), or a graph."""
-        if isinstance(node, TreeNode):
-            leaf_units = 2 if self._records is None else 3
-            return 2 * node.content.n_edges + leaf_units * len(node.content)
-        return self._graph_units(node.content)
+    def _follow(self, node: Node[Any], action: int, new_child: Callable[[], Any]) -> Any:
+        """The child of ``node`` by ``action``: its psi incremented (Alg. 12 lines 9, 25), or
+        a new edge ``<action, 1>`` to ``new_child()`` (lines 17-18, 32-35)."""
+        edge = node.children.get(action)
+        if edge is not None:
+            edge.psi += 1.0
+        else:
+            edge = self._link(node, action, new_child())
+            self._units += 3
+        return edge.child
 
     def _shared_units(self) -> int:
         """Units shared by the whole structure: the records and interned labels of
         delta-coded starts (O(1)); none for decision trees."""
-        if self._records is None:
-            return 0
-        return self._records.n_units + 2 * len(self._labels)
+        return self._store_kind.shared_units(self._records, self._labels)
 
     def _new_tree(self) -> TreeNode:
         """A node holding an empty store of initial states (a decision tree, or delta-coded
         records); its leaves decay lazily if the xi do."""
-        n = self.n_variables
-        assert n is not None, "fixed by the first history"
-        new_leaf: Any = Leaf
-        if self.decay_mode == "lazy":
-            def new_leaf(state: State, R: float) -> Leaf:
-                return LazyLeaf(state, R, self._xi, node)
-        store = InitialStateTree(n, new_leaf) if self._records is None else \
-            DeltaStarts(n, self._records, new_leaf)
-        node = TreeNode(store)
-        return node
+        return self._book.new_tree(self)
 
     def _new_graph(self) -> DiffNode:
         """A node holding an empty difference graph (its entries decay lazily if xi do)."""
-        return DiffNode(DifferenceGraph(self._new_entry, self._labels))
+        return DiffNode(self._store_kind.graph(self._new_entry, self._labels))
 
     # -- Alg. 15 ------------------------------------------------------------------------
     def update(self) -> None:
@@ -355,11 +318,13 @@ class FactoredEST(SequenceBase):
         it reached. A child that stores no state afterwards is removed with its parent
         edge and subtree (lines 9-10).
 
-        With ``decay_mode="lazy"`` the same items are removed (:meth:`_update_lazy`).
+        With ``decay_mode="lazy"`` the same items are removed from the expiry queues
+        (:class:`~fest.structures.factored_decay.FactoredLazyBook`).
         """
-        if self.decay_mode == "lazy":
-            self._update_lazy()
-            return
+        self._book.update(self)
+
+    def _update_node(self) -> None:
+        """UPDATE-NODE (Alg. 15) as listed, eager decay: every psi and xi decays now."""
         s = self.settings
         stack: list[tuple[Node[Any], frozenset[object]]] = [(self.root, frozenset())]
         while stack:  # iterative: paths can be longer than Python's recursion limit
@@ -369,7 +334,7 @@ class FactoredEST(SequenceBase):
                 edge.psi *= s.psi_decay  # line 4
                 if edge.psi < s.psi_threshold:  # lines 5-6
                     del node.children[action]
-                    self._drop_starts(edge.child)
+                    edge.child.release()
                     continue
                 child_LS = self._update_content(edge.child, LS)  # line 8
                 if edge.child.is_empty():  # lines 9-10
@@ -379,12 +344,6 @@ class FactoredEST(SequenceBase):
         # eager decay visits everything anyway
         self._units = self._count()["total"] - self._shared_units()
 
-    def _drop_starts(self, node: TreeNode | DiffNode) -> None:
-        """Release the records of a removed root child's leaves (delta-coded starts)."""
-        if self._records is not None and isinstance(node, TreeNode):
-            for leaf in node.content.leaves():
-                node.content.prune(leaf)
-
     def _update_content(self, node: TreeNode | DiffNode,
                         LS: frozenset[object]) -> frozenset[object]:
         """Decay and prune one node's own states (lines 14-23); return LS for its children.
@@ -393,247 +352,10 @@ class FactoredEST(SequenceBase):
         before the children and checking it right away is the order of the prose.
         """
         s = self.settings  # validated: the contents need not check the decay again
-        if isinstance(node, TreeNode):  # lines 16-23
+        if node.kind == "tree":  # lines 16-23
             return frozenset(node.content.decay_leaves(s.xi_decay, s.xi_threshold, check=False))
-        removed = node.content.update(LS, s.xi_decay, s.xi_threshold, check=False)
-        return LS if self.mode == "thesis" else frozenset(removed)
-
-    def _update_lazy(self) -> None:
-        """Alg. 15 from the expiry queues: remove what the eager update would remove.
-
-        Eager removes, in one update: every edge whose psi falls below its threshold, with
-        its subtree; every leaf and entry whose xi does; every entry whose link is removed
-        (LS: in mode "thesis" the leaves, found in every graph below their tree; in mode
-        "exact" the entries of the parent graph, so removal cascades down a path); the
-        graph nodes that reach no entry any more; and every node left without states, with
-        its edge and subtree. That set does not depend on the order of the removals, so
-        here it is built from what expires: dependants through ``_dependents``, emptiness
-        and node pruning checked once for the contents that lost something.
-        """
-        expired_edges = self._psi.advance()
-        expired = self._xi.advance()
-        for edge in expired_edges:
-            if edge.parent is not None:  # not gone with an ancestor
-                self._remove(edge, self._forget)
-        changed: dict[int, TreeNode | DiffNode] = {}
-        while expired:
-            item = expired.pop()
-            node = item.node
-            if node.removed or not self._holds(node, item):
-                continue  # removed already (with its subtree, or as a dependant)
-            units = self._content_units(node)
-            if isinstance(node, TreeNode):
-                node.content.prune(item)
-            else:
-                node.content.remove(item.label, item)
-                self._dependents.get(item.link, {}).pop(item, None)
-            self._units += self._content_units(node) - units
-            self._xi.forget(item)
-            changed[id(node)] = node
-            expired.extend(self._dependents.pop(item, {}))
-        for node in changed.values():
-            if node.removed:
-                continue
-            if isinstance(node, DiffNode):
-                units = self._graph_units(node.content)
-                node.content.prune_nodes()
-                self._units += self._graph_units(node.content) - units
-            if node.is_empty():
-                self._remove(node.up, self._forget)
-
-    @staticmethod
-    def _holds(node: TreeNode | DiffNode, item: Any) -> bool:
-        """True while ``item`` (a lazy leaf of a tree node, or entry of a graph node) is stored."""
-        if isinstance(node, TreeNode):
-            return node.content.lookup(item.state, check=False) is item
-        graph_node = node.content.nodes.get(item.label)
-        return graph_node is not None and graph_node.D.get((item.link, item.diff)) is item
-
-    def _forget(self, node: TreeNode | DiffNode) -> None:
-        """Take the items of a removed node out of the queue and out of ``_dependents``."""
-        self._units -= self._content_units(node)
-        if isinstance(node, TreeNode):
-            for leaf in node.content.leaves():
-                self._xi.forget(leaf)
-                self._dependents.pop(leaf, None)
-            self._drop_starts(node)
-            return
-        dependents = self._dependents
-        for graph_node in node.content.nodes.values():  # in any order: forgetting commutes
-            for entry in graph_node.D.values():
-                self._xi.forget(entry)
-                dependents.pop(entry, None)
-                linked = dependents.get(entry.link)
-                if linked is not None:
-                    linked.pop(entry, None)
-
-    # -- restoring a saved structure ----------------------------------------------------
-    def saved_starts(self) -> tuple[list[tuple[int, ...]], list[tuple[int, tuple]]]:
-        """The interned labels and start records, as :meth:`restore_starts` takes them.
-
-        Records are numbered parents first (by chain depth, then state), so that each
-        links to an earlier one and equal stores give equal lists whatever their ids.
-
-        Raises
-        ------
-        InvalidModelError
-            If the structure does not use ``starts="delta"``.
-        """
-        records = self._records
-        if records is None:
-            raise InvalidModelError("only a structure with starts='delta' has start records")
-        order = sorted(records.records(),
-                       key=lambda rid: (records.depth[rid], records.decode(rid)))
-        position = {rid: i for i, rid in enumerate(order)}
-        rows = [(position[records.parent[rid]] if records.parent[rid] >= 0 else -1,
-                 records.delta[rid]) for rid in order]
-        return list(self._labels), rows
-
-    def restore_starts(self, labels: Sequence[tuple[int, ...]],
-                       records: Sequence[tuple[int, tuple]]) -> None:
-        """Rebuild the interned labels and start records of delta-coded starts (loading).
-
-        Call it on the empty structure, before :meth:`restore_tree`; every record must then
-        get a leaf or a record linked to it (:meth:`restore_leaf`).
-
-        Parameters
-        ----------
-        labels : sequence of tuple
-            The interned graph labels (``(variable, value)`` pairs, and ``()``), in the
-            order they were interned.
-        records : sequence of (int, tuple)
-            As :meth:`fest.structures.delta_starts.StartRecords.restore`.
-
-        Raises
-        ------
-        InvalidModelError
-            If the structure does not use ``starts="delta"``, is not empty, or a record
-            does not fit (:meth:`~fest.structures.delta_starts.StartRecords.restore`).
-        InvalidStateError
-            If a record's state does not fit the structure's variables.
-        """
-        if self._records is None:
-            raise InvalidModelError("only a structure with starts='delta' has start records")
-        if self.root.children or self._labels:
-            raise InvalidModelError("start records are restored into an empty structure")
-        n = self.n_variables
-        for label in labels:
-            label = tuple(label)
-            self._labels.setdefault(label, label)
-        for parent, delta in records:
-            pairs = [delta] if parent < 0 else delta
-            if n is None or any(len(p) != (n if parent < 0 else 2) for p in pairs) \
-                    or (parent >= 0 and not all(is_int(p[0]) and 0 <= p[0] < n
-                                                for p in pairs)):
-                raise InvalidModelError(f"record delta {delta!r} does not fit "
-                                        f"{n} variables")
-        self._records.restore(records)
-        for rid in self._records.records():
-            self._check_state(self._records.decode(rid))
-
-    def unlinked_starts(self) -> list[int]:
-        """Start records no leaf or record links to: none, except after
-        :meth:`restore_starts` while leaves are missing (empty with ``starts="tree"``)."""
-        return [] if self._records is None else self._records.unlinked()
-
-    def restore_tree(self, action: int, psi: Saved) -> TreeNode:
-        """Rebuild a root edge to an empty decision tree (loading a saved structure).
-
-        Restore :attr:`clock` first under lazy decay, then the tree's leaves
-        (:meth:`restore_leaf`) and the nodes below it (:meth:`restore_graph`).
-
-        Raises
-        ------
-        InvalidModelError
-            If the root has an edge ``action`` already, the number of variables is not
-            known, or ``psi`` does not fit the decay (:func:`fest.structures.decay.restore`).
-        """
-        if self.n_variables is None:
-            raise InvalidModelError("a decision tree needs n_variables")
-        return self._restore_edge(self.root, action, psi, self._new_tree())
-
-    def restore_graph(self, parent: TreeNode | DiffNode, action: int, psi: Saved,
-                      links: Mapping[tuple[int, ...], Iterable[tuple[int, ...]]]) -> DiffNode:
-        """Rebuild an edge from ``parent`` to a difference graph with its nodes and links.
-
-        ``links`` maps every graph node's label to the labels its links lead to
-        (:meth:`DifferenceGraph.restore_nodes`); the entries follow by
-        :meth:`restore_entry`.
-
-        Raises
-        ------
-        InvalidModelError
-            If ``parent`` has an edge ``action`` already, a link leads to a label not
-            given, or ``psi`` does not fit the decay.
-        """
-        node = self._new_graph()
-        node.content.restore_nodes(links)
-        self._restore_edge(parent, action, psi, node)
-        self._units += self._graph_units(node.content)
-        return node
-
-    def _restore_edge(self, parent: Node[Any], action: int, psi: Saved, child: Any) -> Any:
-        if action in parent.children:
-            raise InvalidModelError(f"action {action} appears twice under one node")
-        restore(self._link(parent, action, child), "psi", psi)
-        self._units += 3
-        return child
-
-    def restore_leaf(self, node: TreeNode, state: Sequence[int], R: float,
-                     xi: Saved) -> Leaf:
-        """Rebuild the leaf ``(state, R, xi)`` of a decision tree restored before.
-
-        Raises
-        ------
-        InvalidStateError
-            If ``state`` does not fit the structure's variables.
-        InvalidModelError
-            If the tree holds ``state`` already, or ``xi`` does not fit the decay.
-        """
-        state = self._check_state(state)
-        if node.content.lookup(state, check=False) is not None:
-            raise InvalidModelError(f"leaf {state} appears twice")
-        if self._records is not None and self._records.find(state) is None:
-            raise InvalidModelError(f"leaf {state} has no start record")
-        units = self._content_units(node)
-        leaf = node.content.insert(state, float(R), self.settings.alpha, check=False)
-        self._units += self._content_units(node) - units
-        restore(leaf, "xi", xi)
-        return leaf
-
-    def restore_entry(self, node: DiffNode, label: tuple[int, ...], link: StoredValue,
-                      diff: Diff | None, R: float, xi: Saved) -> Entry:
-        """Rebuild an entry of the graph node ``label`` of a graph restored before.
-
-        Parameters
-        ----------
-        node : DiffNode
-        label : tuple of int
-            The graph node holding the entry (the last label of its difference set).
-        link : Leaf or Entry
-            A leaf (mode "thesis") or the entry of the parent graph (mode "exact"),
-            restored before.
-        diff : tuple of (int, int) or None
-            The entry's whole difference set in mode "exact", None in mode "thesis".
-        R : float
-        xi : Saved
-
-        Raises
-        ------
-        InvalidModelError
-            If ``diff`` does not fit the mode, the node ``label`` is not in the graph or
-            holds the key already, or ``xi`` does not fit the decay.
-        """
-        if (diff is None) != (self.mode == "thesis"):
-            raise InvalidModelError(f"an entry with diff {diff!r} is wrong for mode "
-                                    f"{self.mode!r}")
-        entry = node.content.restore_entry(label, link, float(R), diff)
-        self._units += 3 + max(len(diff or ()) - 1, 0)
-        restore(entry, "xi", xi)
-        if isinstance(entry, LazyEntry):  # the bookkeeping add_history does for a new entry
-            entry.label, entry.node = label, node
-            self._dependents[link][entry] = None
-        return entry
+        removed = node.content.update(LS, s.xi_decay, s.xi_threshold, check=False)  # line 15
+        return self._linking.child_LS(LS, removed)
 
     # -- reading ------------------------------------------------------------------------
     def _nodes(self) -> Iterator[tuple[TreeNode | DiffNode, int]]:
@@ -691,7 +413,7 @@ class FactoredEST(SequenceBase):
         parts = self._count()
         return {"nodes": parts["edges"] // 3, "tree_edges": parts["tree_edges"] // 2,
                 "leaves": parts["leaves"] // 2,
-                "graph_nodes": parts["graph_nodes"] // self._node_units,
+                "graph_nodes": parts["graph_nodes"] // self._store_kind.graph.NODE_UNITS,
                 "links": parts["graph_links"], "entries": parts["entries"] // 3,
                 "labels": len(self._labels)}
 
@@ -701,20 +423,18 @@ class FactoredEST(SequenceBase):
                                "entries", "entry_diffs"), 0)
         for node, _ in self._nodes():
             parts["edges"] += 3
-            if isinstance(node, TreeNode):
+            if node.kind == "tree":
                 parts["tree_edges"] += 2 * node.content.count_edges()
                 parts["leaves"] += 2 * sum(1 for _ in node.content.leaves())
                 continue
             graph = node.content
-            parts["graph_nodes"] += self._node_units * len(graph.nodes)
+            parts["graph_nodes"] += graph.NODE_UNITS * len(graph.nodes)
             parts["graph_links"] += sum(len(n.out) for n in graph.nodes.values())
             for _, entry in graph.entries():
                 parts["entries"] += 3
                 parts["entry_diffs"] += max(len(entry.diff or ()) - 1, 0)
-        if self._records is not None:
-            parts["start_links"] = parts["leaves"] // 2
-            parts["start_records"] = self._records.units()
-            parts["labels"] = 2 * len(self._labels)
+        parts.update(self._store_kind.shared_parts(self._records, self._labels,
+                                                    parts["leaves"]))
         return {**parts, "total": sum(parts.values())}
 
     def actions_at(self, state: Sequence[int]) -> list[tuple[int, float]]:
@@ -790,7 +510,7 @@ class FactoredEST(SequenceBase):
             if actions[i] not in step:
                 return None
             node, stored = step[actions[i]]
-            link = next_link(self.mode, link, stored)
+            link = self._linking.next_link(link, stored)
         return stored.R, stored.xi
 
     def pack(self) -> PackedFactoredEST:
@@ -824,50 +544,6 @@ class FactoredEST(SequenceBase):
         depth; :func:`conflation_share` counts them without listing them.
         """
         return continuations(self.root, self.mode)
-
-    def to_networkx(self) -> nx.DiGraph:
-        """The whole structure as one networkx DiGraph (for drawing and inspection).
-
-        Node ``kind`` is ``"root"``, ``"tree"`` or ``"graph"`` for F-EST nodes (with
-        ``depth``), ``"dt"`` for decision-tree internal nodes (``variable``),
-        ``"leaf"`` (``state``, ``labels``, ``R``, ``xi``, ``name``) and ``"diff"`` for
-        graph nodes (``variable``, ``value``, ``entries``: list of dicts with ``link``,
-        ``R``, ``xi`` and in mode "exact" ``diff``). Edge ``kind`` is ``"action"``
-        (``action``, ``psi``), ``"value"`` (decision-tree edge: ``value``),
-        ``"contains"`` (F-EST node to its tree root or graph nodes) and ``"link"``
-        (between graph nodes). Leaves are named ``node1, node2, ...`` and entries
-        ``e1, e2, ...`` in depth-first order; entry links use these names.
-        """
-        G = nx.DiGraph(mode=self.mode)
-        G.add_node("root", kind="root", depth=0)
-        nodes = list(self._nodes())
-        ids = {id(node): f"n{k}" for k, (node, _) in enumerate(nodes, start=1)}
-        ids[id(self.root)] = "root"
-        names: dict[object, str] = {}
-        for node, _ in nodes:  # name every leaf first: entries link to them
-            if isinstance(node, TreeNode):
-                for leaf in node.content.leaves():
-                    names[leaf] = f"node{len(names) + 1}"
-        n_leaves = len(names)
-        for node, _ in nodes:
-            if isinstance(node, DiffNode):
-                for _, entry in node.content.entries():
-                    names[entry] = f"e{len(names) - n_leaves + 1}"
-        parents: list[Node[Any]] = [self.root, *(node for node, _ in nodes)]
-        for parent in parents:
-            for action, edge in sorted(parent.children.items()):
-                G.add_edge(ids[id(parent)], ids[id(edge.child)], kind="action", action=action,
-                           psi=edge.psi)
-        for node, depth in nodes:
-            fid = ids[id(node)]
-            kind = "tree" if isinstance(node, TreeNode) else "graph"
-            G.add_node(fid, kind=kind, depth=depth)
-            part = node.content.to_networkx(self.variables, names)
-            G.update(nx.relabel_nodes(part, lambda n, fid=fid: (fid, n)))
-            # a tree is reached through its root, a graph contains all its nodes
-            G.add_edges_from(((fid, (fid, n)) for n in (part if kind == "graph" else [()])),
-                             kind="contains")
-        return G
 
 
 def conflation_share(structure: FactoredEST) -> float:

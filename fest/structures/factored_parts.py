@@ -21,9 +21,10 @@ from fest.structures.history import state_diff
 from fest.structures.initial_tree import InitialStateTree, Leaf, StoredValue
 from fest.structures.sequence import Node
 
-__all__ = ["Continuation", "DiffNode", "FactoredCursor", "LazyEntry", "LazyLeaf",
-           "TreeNode", "children_containing", "conflation_counts", "continuations", "entry_key",
-           "graph_index", "next_link", "successors"]
+__all__ = ["LINKINGS", "Continuation", "DiffNode", "ExactLinking", "FactoredCursor",
+           "LazyEntry", "LazyLeaf", "ThesisLinking", "TreeNode", "children_containing",
+           "conflation_counts", "continuations", "entry_key", "graph_index", "next_link",
+           "successors"]
 
 State = tuple[int, ...]
 Diff = tuple[tuple[int, int], ...]
@@ -35,6 +36,7 @@ class TreeNode(Node["DiffNode"]):
     """A child of the Factored-EST root: the decision tree ``content`` of initial states."""
 
     __slots__ = ("content",)
+    kind = "tree"
 
     def __init__(self, content: InitialStateTree) -> None:
         super().__init__()
@@ -44,11 +46,31 @@ class TreeNode(Node["DiffNode"]):
         """True when the node stores no state (Alg. 15 line 9)."""
         return len(self.content) == 0
 
+    def items(self) -> Iterator[Leaf]:
+        """The stored leaves."""
+        return self.content.leaves()
+
+    def holds(self, leaf: Leaf) -> bool:
+        """True while ``leaf`` is stored here (lazy decay: not removed already)."""
+        return self.content.lookup(leaf.state, check=False) is leaf
+
+    def discard(self, leaf: Leaf) -> None:
+        """Remove a stored leaf (Alg. 15 line 20)."""
+        self.content.prune(leaf)
+
+    def tidy(self) -> None:
+        """Nothing to tidy after removals: a tree prunes its paths as it deletes."""
+
+    def release(self) -> None:
+        """Give back what the store shares (delta-coded records): the node is removed."""
+        self.content.release()
+
 
 class DiffNode(Node["DiffNode"]):
     """A Factored-EST node below a decision tree: the difference graph ``content``."""
 
     __slots__ = ("content",)
+    kind = "graph"
 
     def __init__(self, content: DifferenceGraph) -> None:
         super().__init__()
@@ -58,12 +80,35 @@ class DiffNode(Node["DiffNode"]):
         """True when the node stores no state (Alg. 15 line 9)."""
         return self.content.n_entries == 0
 
+    def items(self) -> Iterator[Entry]:
+        """The stored entries, in any order."""
+        for graph_node in self.content.nodes.values():
+            yield from graph_node.D.values()
+
+    def holds(self, entry: LazyEntry) -> bool:
+        """True while ``entry`` is stored here (lazy decay: not removed already)."""
+        graph_node = self.content.nodes.get(entry.label)
+        return graph_node is not None and graph_node.D.get((entry.link, entry.diff)) is entry
+
+    def discard(self, entry: LazyEntry) -> None:
+        """Remove a stored entry (Alg. 10 lines 6-12 for one entry)."""
+        self.content.remove(entry.label, entry)
+
+    def tidy(self) -> None:
+        """Remove the graph nodes that reach no entry any more (Alg. 10 lines 14-32)."""
+        self.content.prune_nodes()
+
+    def release(self) -> None:
+        """Nothing shared to give back when the node is removed."""
+
 
 class LazyLeaf(RawSlots, Leaf):
     """A decision-tree leaf whose xi decays on read (``node``: the F-EST node of its tree)."""
 
     __slots__ = ("_clock", "_stamp", "_value", "node")
     xi = DecayedValue()
+    #: A leaf links to nothing (entries link to leaves); read as an entry's link is.
+    link = None
 
     def __init__(self, state: State, R: float, clock: LazyDecay, node: TreeNode) -> None:
         self._clock, self.node = clock, node
@@ -84,14 +129,69 @@ class LazyEntry(RawSlots, Entry):
         super().__init__(link, R, diff)
 
 
+class ThesisLinking:
+    """Linking mode "thesis": every entry links to the leaf of the history's initial state.
+
+    A linking mode says what an entry is keyed by besides its link (:meth:`key`), what the
+    next step's entries link to (:meth:`next_link`) and which removed items the children
+    of an updated graph must drop (:meth:`child_LS`; Alg. 15's LS). The methods are
+    static: a mode is a class, shared by every structure of that mode
+    (docs/internals.md#modes).
+    """
+
+    name = "thesis"
+
+    @staticmethod
+    def key(S: Diff) -> Diff | None:
+        """The key an entry carries besides its link: none."""
+        return None
+
+    @staticmethod
+    def next_link(link: object, entry: StoredValue) -> object:
+        """The link of the next step's entries: the initial leaf, again."""
+        return link
+
+    @staticmethod
+    def child_LS(LS: frozenset[object], removed: list[Entry]) -> frozenset[object]:
+        """LS of an updated graph's children: the leaves its tree removed (Alg. 15 line 8)."""
+        return LS
+
+
+class ExactLinking:
+    """Linking mode "exact": every entry links to its predecessor and is keyed by its whole
+    difference set, so that every stored continuation is one concrete state path."""
+
+    name = "exact"
+
+    @staticmethod
+    def key(S: Diff) -> Diff | None:
+        """The key an entry carries besides its link: its difference set."""
+        return S
+
+    @staticmethod
+    def next_link(link: object, entry: StoredValue) -> object:
+        """The link of the next step's entries: this entry."""
+        return entry
+
+    @staticmethod
+    def child_LS(LS: frozenset[object], removed: list[Entry]) -> frozenset[object]:
+        """LS of an updated graph's children: the entries it removed (their links)."""
+        return frozenset(removed)
+
+
+Linking = type[ThesisLinking] | type[ExactLinking]
+#: The linking modes by name (``FactoredEST(mode=...)``).
+LINKINGS: dict[str, Linking] = {"thesis": ThesisLinking, "exact": ExactLinking}
+
+
 def entry_key(mode: str, S: Diff) -> Diff | None:
     """The key an entry carries besides its link: None (thesis) or its set S (exact)."""
-    return None if mode == "thesis" else S
+    return LINKINGS[mode].key(S)
 
 
 def next_link(mode: str, link: object, entry: StoredValue) -> object:
     """The link of the next step's entries: the initial leaf (thesis) or this entry (exact)."""
-    return link if mode == "thesis" else entry
+    return LINKINGS[mode].next_link(link, entry)
 
 
 def children_containing(node: TreeNode | DiffNode, state: State, observed: State, link: object,
@@ -224,6 +324,7 @@ class FactoredCursor:
 
     def __init__(self, mode: str, node: TreeNode, state: State, leaf: Leaf) -> None:
         self.mode = mode
+        self._linking = LINKINGS[mode]
         self.node: TreeNode | DiffNode | None = node
         self.state = state
         self.link: object = leaf
@@ -257,5 +358,5 @@ class FactoredCursor:
             return None
         action, self.node, entry = max(found, key=lambda f: (f[2].R, -f[0]))
         self.state = observed
-        self.link = next_link(self.mode, self.link, entry)
+        self.link = self._linking.next_link(self.link, entry)
         return action

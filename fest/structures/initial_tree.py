@@ -95,12 +95,41 @@ class StartStore:
 
     __slots__ = ()
     n_variables: int
+    n_edges: int
+    #: Units of a leaf (xi, R) by the unit rule (docs/internals.md#size-units).
+    LEAF_UNITS = 2
+
+    def __len__(self) -> int:
+        raise NotImplementedError
 
     def leaves(self) -> Iterator[Leaf]:
         raise NotImplementedError
 
     def prune(self, leaf: Leaf) -> None:
         raise NotImplementedError
+
+    def insert(self, state: Sequence[int], R: float, alpha: float, *,
+               check: bool = True) -> Leaf:
+        raise NotImplementedError
+
+    @property
+    def units(self) -> int:
+        """Units of the store's own items: 2 per tree edge, :attr:`LEAF_UNITS` per leaf
+        (counters: O(1))."""
+        return 2 * self.n_edges + self.LEAF_UNITS * len(self)
+
+    def add_start(self, states: Sequence[State], diffs: Sequence[Any], first: int, R: float,
+                  alpha: float) -> Leaf:
+        """Add or visit the start ``states[first]`` of a path (Alg. 12 lines 10-14).
+
+        ``diffs[i]`` is the difference set from ``states[i]`` to ``states[i + 1]``: a store
+        that codes a state by its episode's previous one reads it; the states are checked.
+        """
+        return self.insert(states[first], R, alpha, check=False)
+
+    def release(self) -> None:
+        """Give back what the store shares with other stores, when its node is removed
+        (nothing: a decision tree shares nothing)."""
 
     def to_networkx(self, variables: Sequence[Any] | None = None,
                     names: Mapping[StoredValue, str] | None = None) -> nx.DiGraph:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Callable, Iterable, Mapping
-from typing import Any, Generic, Protocol, TypeVar
+from typing import Any, ClassVar, Generic, Protocol, TypeVar
 
 from fest.checks import is_int
 from fest.errors import InvalidHistoryError, InvalidModelError, InvalidSettingsError
@@ -19,7 +19,8 @@ from fest.settings import Settings, check_settings
 from fest.structures.decay import DECAY_MODES, DecayedValue, LazyDecay, RawSlots
 from fest.structures.history import History, ProbableHistories
 
-__all__ = ["Edge", "LazyEdge", "Node", "SequenceBase", "SequenceStructure", "deep_sizeof"]
+__all__ = ["EagerBook", "Edge", "LazyBook", "LazyEdge", "Node", "SequenceBase",
+           "SequenceStructure", "deep_sizeof"]
 
 State = tuple[int, ...]
 C = TypeVar("C", bound="Node[Any]")
@@ -84,6 +85,72 @@ class LazyEdge(RawSlots, Edge[C]):
         child.up = self
 
 
+class EagerBook:
+    """Eager decay bookkeeping (the thesis): every psi and xi is multiplied at each update.
+
+    A decay book is what a structure asks wherever eager and lazy decay differ: which
+    edge (and stored item) to make, what to note when an item is stored, how to run an
+    update and what the clocks hold. Books are classes with class methods that take the
+    structure (one per decay mode, shared by every structure: a structure stores none of
+    it); EST and Factored-EST extend them with their own items (docs/internals.md#decay).
+    """
+
+    name = "eager"
+
+    @staticmethod
+    def new_edge(structure: SequenceBase, parent: Node[C], action: int, child: C) -> Edge[C]:
+        """A new edge ``<action, 1>`` to ``child`` (the parent stores it)."""
+        return Edge(child)
+
+    @staticmethod
+    def clock(structure: SequenceBase) -> dict[str, int] | None:
+        """No clocks: None."""
+        return None
+
+    @staticmethod
+    def clock_records(structure: SequenceBase) -> dict[str, int]:
+        """Nothing queued."""
+        return {"queued": 0, "live": 0}
+
+    @staticmethod
+    def restore_clock(structure: SequenceBase, clock: Mapping[str, int] | None) -> None:
+        """Accept only None (an eager structure has no clock)."""
+        if clock is not None:
+            raise InvalidModelError(f"an eager structure has no clock, got {clock!r}")
+
+
+class LazyBook:
+    """Lazy decay bookkeeping: values decay on read through the structure's clocks ``_psi``
+    and ``_xi`` (:class:`~fest.structures.decay.LazyDecay`), updates pop what expires."""
+
+    name = "lazy"
+
+    @staticmethod
+    def new_edge(structure: SequenceBase, parent: Node[C], action: int, child: C) -> Edge[C]:
+        """A new edge whose psi decays on read and that knows its place, for pruning."""
+        return LazyEdge(child, structure._psi, parent, action)
+
+    @staticmethod
+    def clock(structure: SequenceBase) -> dict[str, int] | None:
+        """The update counts of the two clocks."""
+        return {"psi": structure._psi.now, "xi": structure._xi.now}
+
+    @staticmethod
+    def clock_records(structure: SequenceBase) -> dict[str, int]:
+        """Records of both expiry queues and live keys."""
+        return {"queued": structure._psi.records + structure._xi.records,
+                "live": len(structure._psi) + len(structure._xi)}
+
+    @staticmethod
+    def restore_clock(structure: SequenceBase, clock: Mapping[str, int] | None) -> None:
+        """Set both update counts from ``clock`` (which must name both)."""
+        if clock is None or set(clock) != {"psi", "xi"}:
+            raise InvalidModelError(f"a lazy structure's clock needs counts 'psi' and 'xi', "
+                                    f"got {clock!r}")
+        structure._psi.restore(clock["psi"])
+        structure._xi.restore(clock["xi"])
+
+
 class SequenceBase:
     """Settings, decay mode and lazy clocks of a sequence structure, and its edges.
 
@@ -99,6 +166,9 @@ class SequenceBase:
     InvalidSettingsError
         If ``settings`` is not a Settings or ``decay_mode`` not one of :data:`DECAY_MODES`.
     """
+
+    #: The decay books by decay mode; a structure extends them with its own items.
+    BOOKS: ClassVar[Mapping[str, Any]] = {"eager": EagerBook, "lazy": LazyBook}
 
     def __init__(self, settings: Settings, decay_mode: str) -> None:
         if decay_mode not in DECAY_MODES:
@@ -125,11 +195,15 @@ class SequenceBase:
                 f"k must be an index of the batch's {len(batch)} histories, got {k!r}")
 
     @property
+    def _book(self) -> Any:
+        """The decay book of the structure's decay mode (:class:`EagerBook`, :class:`LazyBook`
+        or the structure's extension of them)."""
+        return self.BOOKS[self.decay_mode]
+
+    @property
     def clock(self) -> dict[str, int] | None:
         """The update counts ``{"psi": ..., "xi": ...}`` of the lazy clocks; None if eager."""
-        if self.decay_mode != "lazy":
-            return None
-        return {"psi": self._psi.now, "xi": self._xi.now}
+        return self._book.clock(self)
 
     def clock_records(self) -> dict[str, int]:
         """What the lazy clocks hold, psi and xi together: ``queued`` records of the expiry
@@ -143,10 +217,7 @@ class SequenceBase:
         >>> est.clock_records()  # the edge's psi and the tuple's xi
         {'queued': 2, 'live': 2}
         """
-        if self.decay_mode != "lazy":
-            return {"queued": 0, "live": 0}
-        return {"queued": self._psi.records + self._xi.records,
-                "live": len(self._psi) + len(self._xi)}
+        return self._book.clock_records(self)
 
     def restore_clock(self, clock: Mapping[str, int] | None) -> None:
         """Set the update counts of an empty structure's clocks (loading a saved structure).
@@ -161,21 +232,11 @@ class SequenceBase:
         InvalidModelError
             If ``clock`` does not fit the decay mode, lacks a count or a value is stored.
         """
-        if self.decay_mode != "lazy":
-            if clock is not None:
-                raise InvalidModelError(f"an eager structure has no clock, got {clock!r}")
-            return
-        if clock is None or set(clock) != {"psi", "xi"}:
-            raise InvalidModelError(f"a lazy structure's clock needs counts 'psi' and 'xi', "
-                                    f"got {clock!r}")
-        self._psi.restore(clock["psi"])
-        self._xi.restore(clock["xi"])
+        self._book.restore_clock(self, clock)
 
     def _link(self, parent: Node[C], action: int, child: C) -> Edge[C]:
         """A new edge ``<action, 1>`` from ``parent`` to ``child``."""
-        edge = LazyEdge(child, self._psi, parent, action) if self.decay_mode == "lazy" \
-            else Edge(child)
-        parent.children[action] = edge
+        edge = parent.children[action] = self._book.new_edge(self, parent, action, child)
         return edge
 
     def _remove(self, edge: LazyEdge[Any], forget: Callable[[Any], None]) -> None:
