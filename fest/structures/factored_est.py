@@ -255,19 +255,19 @@ class FactoredEST(SequenceBase, FactoredIO):
         alpha = self.settings.alpha
         linking, book = self._linking, self._book
         first = path[0]
-        current = self._follow(self.root, A[first], self._new_tree)  # lines 7-9, 16-20
+        current = self._follow(self.root, A[first], self._new_tree)  # lines 7-9, 16-17, 19
         store = current.content
         units = store.units
-        link = store.add_start(states, D, first, G[first], alpha)  # lines 10-15, 18-19
+        link = store.add_start(states, D, first, G[first], alpha)  # lines 10-15, 18
         self._units += store.units - units
-        before = first  # lines 21-22
+        before = first  # lines 21-22: L = l, current = d
         for p in path[1:]:  # line 23 (the states s_2 .. s_{t-1})
             diff = D[before]
-            node = self._follow(current, A[p], self._new_graph)  # lines 24-25, 32-36
+            node = self._follow(current, A[p], self._new_graph)  # lines 24-25, 32-33, 35
             graph = node.content
             key = linking.key(diff)
-            entry = graph.find(diff, link, key, check=False)  # diff: built by state_diff
-            if entry is None:  # line 30, with R[i]
+            entry = graph.find(diff, link, key, check=False)  # line 26 (diff: by state_diff)
+            if entry is None:  # lines 30, 34: ADD-STATE-DIFF, with R[i]
                 units = graph.units
                 entry, created = graph.add(diff, link, G[p], key, check=False)
                 self._units += graph.units - units
@@ -275,14 +275,14 @@ class FactoredEST(SequenceBase, FactoredIO):
                     book.entry_stored(self, node, entry, diff[-1] if diff else EMPTY)
                 else:  # the last node already held this link: one entry per link
                     entry.visit(G[p], alpha)
-            else:  # lines 26-28
+            else:  # lines 27-28
                 entry.visit(G[p], alpha)
             current, before = node, p  # line 37
             link = linking.next_link(link, entry)
 
     def _follow(self, node: Node[Any], action: int, new_child: Callable[[], Any]) -> Any:
         """The child of ``node`` by ``action``: its psi incremented (Alg. 12 lines 9, 25), or
-        a new edge ``<action, 1>`` to ``new_child()`` (lines 17-18, 32-35)."""
+        a new edge ``<action, 1>`` to ``new_child()`` (lines 17, 19, 33, 35)."""
         edge = node.children.get(action)
         if edge is not None:
             edge.psi += 1.0
@@ -352,10 +352,11 @@ class FactoredEST(SequenceBase, FactoredIO):
         before the children and checking it right away is the order of the prose.
         """
         s = self.settings  # validated: the contents need not check the decay again
-        if node.kind == "tree":  # lines 16-23
-            return frozenset(node.content.decay_leaves(s.xi_decay, s.xi_threshold, check=False))
-        removed = node.content.update(LS, s.xi_decay, s.xi_threshold, check=False)  # line 15
-        return self._linking.child_LS(LS, removed)
+        if node.kind == "graph":  # lines 14-15: UPDATE-GRAPH (Alg. 10) with LS
+            removed = node.content.update(LS, s.xi_decay, s.xi_threshold, check=False)
+            return self._linking.child_LS(LS, removed)
+        # lines 16-23: the tree's deleted leaves are its children's LS (line 21)
+        return frozenset(node.content.decay_leaves(s.xi_decay, s.xi_threshold, check=False))
 
     # -- reading ------------------------------------------------------------------------
     def _nodes(self) -> Iterator[tuple[TreeNode | DiffNode, int]]:
