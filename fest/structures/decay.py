@@ -365,15 +365,12 @@ def saved(item: Any, name: str) -> Saved:
 
     Examples
     --------
-    >>> class Item(RawSlots):
-    ...     __slots__ = ("_clock", "_stamp", "_value")
-    ...     xi = DecayedValue()
-    ...     def __init__(self, clock):
-    ...         self._clock = clock
-    ...         self.xi = 1.0
+    An edge of a lazily decayed structure, written at update 1 and read at update 2:
+
+    >>> from fest.structures.sequence import LazyEdge, Node
     >>> clock = LazyDecay(0.5, threshold=0.1)
-    >>> _ = clock.advance(); item = Item(clock); _ = clock.advance()
-    >>> item.xi, saved(item, "xi")
+    >>> _ = clock.advance(); edge = LazyEdge(Node(), clock, Node(), 0); _ = clock.advance()
+    >>> edge.psi, saved(edge, "psi")
     (0.5, Saved(value=1.0, stamp=1))
     """
     if _decays_lazily(item, name):

@@ -393,18 +393,17 @@ class DifferenceGraph:
         Entries whose link is in ``LS`` are removed (lines 6-8), the others have xi
         multiplied by ``xi_decay`` and are removed below ``threshold`` (lines 9-12);
         then nodes without entries whose every successor is removed are removed, until
-        nothing changes (lines 14-32), together with the links into them. This is the
-        one place where a graph's xi values decay.
+        nothing changes (lines 14-32), together with the links into them. The decay is
+        :func:`~fest.structures.decay.decay_eagerly`, the rule of every eager structure.
 
         Parameters
         ----------
         LS : collection
             Links of deleted predecessors (decision-tree leaves, or entries in mode
             "exact"); membership is by ``in``.
-        xi_decay : float
-            Multiplier in (0, 1].
-        threshold : float
-            Entries with ``xi < threshold`` after the decay are removed.
+        xi_decay, threshold : float
+            The decay factor in (0, 1] and the pruning threshold (entries end up
+            removed when ``xi < threshold`` after the decay).
 
         Returns
         -------
@@ -414,8 +413,8 @@ class DifferenceGraph:
         Raises
         ------
         InvalidSettingsError
-            If ``xi_decay`` is outside (0, 1] or ``threshold`` is negative (unless
-            ``check=False``).
+            Unless ``check=False``: if :func:`~fest.structures.decay.check_decay` refuses
+            the decay or the threshold.
         """
         if check:
             check_decay(xi_decay, threshold, "xi_decay")

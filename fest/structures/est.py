@@ -398,6 +398,7 @@ class ExtendedSequenceTree(SequenceBase):
         Returns
         -------
         fest.structures.packed.PackedEST
+            The copy, independent of the tree's later changes.
 
         Examples
         --------

@@ -51,6 +51,7 @@ from fest.structures.history import (
     History,
     ProbableHistories,
     check_history,
+    check_lookup_path,
     history_diff,
 )
 from fest.structures.initial_tree import StoredValue
@@ -226,10 +227,9 @@ class FactoredEST(SequenceBase, FactoredIO):
 
         Raises
         ------
-        InvalidHistoryError
-            If ``batch`` is not a ProbableHistories or ``k`` not one of its indices.
-        InvalidSettingsError
-            If the batch's gamma is not ``settings.gamma``.
+        InvalidHistoryError, InvalidSettingsError
+            For a bad batch or index, as
+            :meth:`fest.structures.est.ExtendedSequenceTree.add_probable`.
         InvalidStateError
             If a state of the episode does not fit the structure's variables.
         """
@@ -493,10 +493,7 @@ class FactoredEST(SequenceBase, FactoredIO):
         InvalidStateError
             If the lengths differ or are zero, or a state does not fit.
         """
-        if len(states) != len(actions) or not states:
-            raise InvalidStateError(
-                f"lookup needs as many states as actions (>= 1), got {len(states)} states "
-                f"and {len(actions)} actions")
+        check_lookup_path(states, actions)
         path = [self._check_state(s) for s in states]
         edge = self.root.children.get(actions[0])
         leaf = edge.child.content.lookup(path[0], check=False) if edge is not None else None

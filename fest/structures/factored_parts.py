@@ -14,6 +14,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 from fest.structures.decay import DecayedValue, LazyDecay, RawSlots
 from fest.structures.diff_graph import DifferenceGraph, Entry
@@ -21,7 +22,7 @@ from fest.structures.history import state_diff
 from fest.structures.initial_tree import InitialStateTree, Leaf, StoredValue
 from fest.structures.sequence import Node
 
-__all__ = ["LINKINGS", "Continuation", "DiffNode", "ExactLinking", "FactoredCursor",
+__all__ = ["LINKINGS", "Continuation", "DiffNode", "ExactLinking", "FactoredCursor", "FactoredNode",
            "LazyEntry", "LazyLeaf", "ThesisLinking", "TreeNode", "children_containing",
            "conflation_counts", "continuations", "entry_key", "graph_index", "next_link",
            "successors"]
@@ -32,19 +33,33 @@ Diff = tuple[tuple[int, int], ...]
 GraphIndex = dict[object, list[tuple[StoredValue, list[Diff]]]]
 
 
-class TreeNode(Node["DiffNode"]):
-    """A child of the Factored-EST root: the decision tree ``content`` of initial states."""
+class FactoredNode(Node["DiffNode"]):
+    """A Factored-EST node below the root: its children and what it stores, ``content``.
+
+    The two kinds answer alike what the structure asks of a node: whether it stores no
+    state (:meth:`is_empty`, Alg. 15 line 9), its stored ``items``, and (lazy decay)
+    whether it ``holds`` an item, ``discard`` and ``tidy`` after removals, ``release`` when
+    the node is removed. ``content.units`` is its own size by the unit rule.
+    """
 
     __slots__ = ("content",)
-    kind = "tree"
+    kind: str
 
-    def __init__(self, content: InitialStateTree) -> None:
+    def __init__(self, content: Any) -> None:
         super().__init__()
         self.content = content
 
     def is_empty(self) -> bool:
         """True when the node stores no state (Alg. 15 line 9)."""
         return len(self.content) == 0
+
+
+class TreeNode(FactoredNode):
+    """A child of the Factored-EST root: the decision tree ``content`` of initial states."""
+
+    __slots__ = ()
+    kind = "tree"
+    content: InitialStateTree
 
     def items(self) -> Iterator[Leaf]:
         """The stored leaves."""
@@ -66,18 +81,15 @@ class TreeNode(Node["DiffNode"]):
         self.content.release()
 
 
-class DiffNode(Node["DiffNode"]):
+class DiffNode(FactoredNode):
     """A Factored-EST node below a decision tree: the difference graph ``content``."""
 
-    __slots__ = ("content",)
+    __slots__ = ()
     kind = "graph"
-
-    def __init__(self, content: DifferenceGraph) -> None:
-        super().__init__()
-        self.content = content
+    content: DifferenceGraph
 
     def is_empty(self) -> bool:
-        """True when the node stores no state (Alg. 15 line 9)."""
+        """True when the node stores no state (Alg. 15 line 9): no entry."""
         return self.content.n_entries == 0
 
     def items(self) -> Iterator[Entry]:
@@ -136,50 +148,40 @@ class ThesisLinking:
     next step's entries link to (:meth:`next_link`) and which removed items the children
     of an updated graph must drop (:meth:`child_LS`; Alg. 15's LS). The methods are
     static: a mode is a class, shared by every structure of that mode
-    (docs/internals.md#modes).
+    (docs/internals.md#modes). :class:`ExactLinking` overrides all three.
     """
 
     name = "thesis"
 
     @staticmethod
     def key(S: Diff) -> Diff | None:
-        """The key an entry carries besides its link: none."""
+        """The key an entry carries besides its link (thesis: none; exact: its set S)."""
         return None
 
     @staticmethod
     def next_link(link: object, entry: StoredValue) -> object:
-        """The link of the next step's entries: the initial leaf, again."""
+        """The link of the next step's entries (thesis: the initial leaf, again; exact:
+        ``entry``, the entry of this step)."""
         return link
 
     @staticmethod
     def child_LS(LS: frozenset[object], removed: list[Entry]) -> frozenset[object]:
-        """LS of an updated graph's children: the leaves its tree removed (Alg. 15 line 8)."""
+        """LS of an updated graph's children (Alg. 15 line 8; thesis: the leaves its tree
+        removed, ``LS``; exact: the entries the graph ``removed``, their links)."""
         return LS
 
 
-class ExactLinking:
+class ExactLinking(ThesisLinking):
     """Linking mode "exact": every entry links to its predecessor and is keyed by its whole
     difference set, so that every stored continuation is one concrete state path."""
 
     name = "exact"
-
-    @staticmethod
-    def key(S: Diff) -> Diff | None:
-        """The key an entry carries besides its link: its difference set."""
-        return S
-
-    @staticmethod
-    def next_link(link: object, entry: StoredValue) -> object:
-        """The link of the next step's entries: this entry."""
-        return entry
-
-    @staticmethod
-    def child_LS(LS: frozenset[object], removed: list[Entry]) -> frozenset[object]:
-        """LS of an updated graph's children: the entries it removed (their links)."""
-        return frozenset(removed)
+    key = staticmethod(lambda S: S)  # its difference set
+    next_link = staticmethod(lambda link, entry: entry)  # the entry of this step
+    child_LS = staticmethod(lambda LS, removed: frozenset(removed))  # the removed entries
 
 
-Linking = type[ThesisLinking] | type[ExactLinking]
+Linking = type[ThesisLinking]
 #: The linking modes by name (``FactoredEST(mode=...)``).
 LINKINGS: dict[str, Linking] = {"thesis": ThesisLinking, "exact": ExactLinking}
 

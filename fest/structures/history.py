@@ -9,12 +9,12 @@ r_{i+2} for 1-based positions), so ``len(states) == len(actions) + 1``.
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 from fest.checks import check_real, is_int
-from fest.errors import InvalidHistoryError
+from fest.errors import InvalidHistoryError, InvalidStateError
 
 __all__ = [
     "FactoredHistory",
@@ -22,6 +22,7 @@ __all__ = [
     "ProbableHistories",
     "apply_diff",
     "check_history",
+    "check_lookup_path",
     "history_diff",
     "probable_histories",
     "probable_paths",
@@ -173,6 +174,24 @@ def check_history(value: object) -> History:
     if not isinstance(value, History):
         raise InvalidHistoryError(f"expected a fest.structures.history.History, got {value!r}")
     return value
+
+
+def check_lookup_path(states: Sequence[object], actions: Sequence[object]) -> None:
+    """Refuse a path to look up (``lookup(states, actions)``) without one action a state:
+    InvalidStateError when the lengths differ or are zero.
+
+    Examples
+    --------
+    >>> check_lookup_path([(0,)], [])
+    Traceback (most recent call last):
+    ...
+    fest.errors.InvalidStateError: lookup needs as many states as actions (>= 1), got 1 \
+states and 0 actions
+    """
+    if len(states) != len(actions) or not states:
+        raise InvalidStateError(
+            f"lookup needs as many states as actions (>= 1), got {len(states)} states "
+            f"and {len(actions)} actions")
 
 
 @dataclass(frozen=True)

@@ -174,14 +174,12 @@ class StartStore:
     def decay_leaves(self, xi_decay: float, threshold: float, *, check: bool = True) -> list[Leaf]:
         """Decay every xi and delete the leaves that fall below ``threshold`` (Alg. 15 17-22).
 
-        This is the one place where a tree's xi values decay.
+        The rule is :func:`~fest.structures.decay.decay_eagerly`'s, as for graph entries.
 
         Parameters
         ----------
-        xi_decay : float
-            Multiplier in (0, 1].
-        threshold : float
-            Leaves with ``xi < threshold`` after the decay are deleted.
+        xi_decay, threshold : float
+            Decay in (0, 1], and the xi a leaf must reach after the decay to stay.
 
         Returns
         -------

@@ -30,7 +30,7 @@ import numpy as np
 
 from fest.checks import is_int
 from fest.errors import InvalidActionError, InvalidStateError
-from fest.structures.history import state_diff
+from fest.structures.history import check_lookup_path, state_diff
 
 __all__ = ["HEADER_BYTES", "PackedCursor", "PackedEST", "PackedFactoredCursor",
            "PackedFactoredEST"]
@@ -618,10 +618,9 @@ class PackedFactoredEST(_PackedTree):
 
         Raises
         ------
-        InvalidStateError
-            If ``state`` does not fit the structure's variables.
-        InvalidActionError
-            If no root edge ``action`` leads to a store containing ``state``.
+        InvalidStateError, InvalidActionError
+            As the structure's ``activate``: a state that does not fit, or no root edge
+            ``action`` to a store containing ``state``.
         """
         state = self._check_state(state)
         child = self._child(0, action)
@@ -636,17 +635,9 @@ class PackedFactoredEST(_PackedTree):
     def lookup(self, states: Sequence[Sequence[int]],
                actions: Sequence[int]) -> tuple[float, float] | None:
         """(R, xi) stored for a concrete state path under an action sequence, or None, as
-        :meth:`fest.structures.factored_est.FactoredEST.lookup`.
-
-        Raises
-        ------
-        InvalidStateError
-            If the lengths differ or are zero, or a state does not fit.
+        :meth:`fest.structures.factored_est.FactoredEST.lookup` (which says what it raises).
         """
-        if len(states) != len(actions) or not states:
-            raise InvalidStateError(
-                f"lookup needs as many states as actions (>= 1), got {len(states)} states "
-                f"and {len(actions)} actions")
+        check_lookup_path(states, actions)
         path = [self._check_state(s) for s in states]
         node = self._child(0, actions[0])
         leaf = self._starts(path[0]).get(node - 1) if node is not None else None
