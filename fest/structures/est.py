@@ -18,18 +18,10 @@ from collections.abc import Iterable, Iterator, Mapping, Sequence
 from functools import partial
 from typing import Any, ClassVar
 
-import networkx as nx
-
-from fest.errors import InvalidActionError, InvalidModelError
+from fest.errors import InvalidActionError
 from fest.settings import Settings, check_settings
-from fest.structures.decay import (
-    DecayedValue,
-    LazyDecay,
-    RawSlots,
-    Saved,
-    decay_eagerly,
-    restore,
-)
+from fest.structures.decay import DecayedValue, LazyDecay, RawSlots, decay_eagerly
+from fest.structures.est_io import ESTIO
 from fest.structures.history import History, ProbableHistories, check_history, probable_paths
 from fest.structures.packed import PackedEST
 from fest.structures.sequence import EagerBook, LazyBook, Node, SequenceBase, SequenceStructure
@@ -165,7 +157,7 @@ class ESTLazyBook(LazyBook):
         node.continuation = {}  # marks its tuples as removed
 
 
-class ExtendedSequenceTree(SequenceBase):
+class ExtendedSequenceTree(SequenceBase, ESTIO):
     """Extended Sequence Tree (Sec. 2.3.1): ADD-HISTORY and UPDATE-NODE of Alg. 5.
 
     Parameters
@@ -187,6 +179,7 @@ class ExtendedSequenceTree(SequenceBase):
     --------
     fest.structures.factored_est.FactoredEST : the factored form (initial states in decision
         trees, differences in graphs).
+    fest.structures.est_io.ESTIO : its :meth:`restore_child` and :meth:`to_networkx`.
 
     Examples
     --------
@@ -318,47 +311,6 @@ class ExtendedSequenceTree(SequenceBase):
                 stack.append(child)
         self._units = self._count()["total"]  # eager decay visits everything anyway
 
-    def restore_child(self, parent: ESTNode, action: int, psi: Saved,
-                      continuation: Sequence[tuple[State, Saved, float]]) -> ESTNode:
-        """Rebuild one stored node below ``parent`` (loading a saved tree).
-
-        Parameters
-        ----------
-        parent : ESTNode
-            The root or a node restored before.
-        action : int
-            The action of the new edge.
-        psi : Saved
-            The edge's psi (:attr:`clock` must be restored first under lazy decay).
-        continuation : sequence of (state, Saved, float)
-            The tuples ``<s, xi, R>`` of the node, in their stored order.
-
-        Returns
-        -------
-        ESTNode
-
-        Raises
-        ------
-        InvalidModelError
-            If ``parent`` has an edge ``action`` already, the continuation is empty or
-            repeats a state, or a value does not fit the decay
-            (:func:`fest.structures.decay.restore`).
-        """
-        if action in parent.children:
-            raise InvalidModelError(f"action {action} appears twice under one node")
-        if not continuation:
-            raise InvalidModelError("a node without continuation is never stored")
-        node = self._new_child(parent, action)
-        self._units += 3
-        restore(parent.children[action], "psi", psi)
-        for state, xi, R in continuation:
-            if state in node.continuation:
-                raise InvalidModelError(f"state {state} appears twice in a continuation")
-            entry = node.continuation[state] = self._new_tuple(node, state, float(R))
-            self._units += len(state) + 2
-            restore(entry, "xi", xi)
-        return node
-
     def actions_at(self, state: State) -> list[tuple[int, float]]:
         """Root choices usable in ``state``: (edge action, stored R of ``state`` there).
 
@@ -489,28 +441,6 @@ class ExtendedSequenceTree(SequenceBase):
             continuations += sum(len(s) + 2 for s in node.continuation)
         return {"edges": edges, "continuations": continuations,
                 "total": edges + continuations}
-
-    def to_networkx(self) -> nx.DiGraph:
-        """The tree as a DiGraph: node 0 is the root; nodes carry ``continuation`` (a dict
-        state -> (xi, R)) and ``sequence`` (the action path); edges carry ``action``, ``psi``.
-
-        Examples
-        --------
-        >>> est = ExtendedSequenceTree(Settings())
-        >>> est.add_history(History([(0,), (1,), (2,)], [2, 0], [0.0, 1.0]))
-        >>> g = est.to_networkx()
-        >>> sorted(g.edges(data="action"))
-        [(0, 1, 2), (1, 2, 0)]
-        """
-        g = nx.DiGraph()
-        g.add_node(0, continuation={}, sequence=())
-        ids = {(): 0}
-        for path, psi, node in sorted(self._walk(), key=lambda item: (len(item[0]), item[0])):
-            ids[path] = len(ids)
-            g.add_node(ids[path], sequence=path,
-                       continuation={s: (e.xi, e.R) for s, e in node.continuation.items()})
-            g.add_edge(ids[path[:-1]], ids[path], action=path[-1], psi=psi)
-        return g
 
 
 def update_tree(structure: SequenceStructure, episode_history: History,
