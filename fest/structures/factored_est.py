@@ -17,6 +17,12 @@ Two linking modes (docs/internals.md#modes, docs/ambiguities.md#linking-modes):
   for difference sets of two or more variables (``size(detail=True)["entry_diffs"]``).
 
 It has the interface of :class:`fest.structures.est.ExtendedSequenceTree` (docs/internals.md).
+Alg. 12 (:meth:`FactoredEST._add_path`) and Alg. 15 (:meth:`FactoredEST._update_node`) are
+written once; where the options differ they ask a strategy class: the linking mode
+(:mod:`fest.structures.factored_parts`), the start store
+(:mod:`fest.structures.factored_starts`) and the decay book
+(:mod:`fest.structures.factored_decay`). Restoring and drawing are in
+:mod:`fest.structures.factored_io`.
 """
 
 from __future__ import annotations
