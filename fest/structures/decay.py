@@ -19,7 +19,7 @@ from __future__ import annotations
 import heapq
 import math
 from array import array
-from collections.abc import Hashable, Iterable
+from collections.abc import Hashable, MutableMapping
 from typing import Any, NamedTuple, TypeVar
 
 from fest.checks import check_int, is_int, is_real
@@ -48,39 +48,38 @@ def check_decay(decay: float, threshold: float, name: str = "decay") -> None:
         raise InvalidSettingsError(f"threshold must be >= 0, got {threshold!r}")
 
 
-def decay_eagerly(pairs: Iterable[tuple[K, Any]], decay: float, threshold: float) -> list[K]:
-    """The eager decay rule: multiply every xi by ``decay``; the keys of those now below.
+def decay_eagerly(items: MutableMapping[K, Any], decay: float, threshold: float) -> list[Any]:
+    """The eager decay rule: multiply every xi by ``decay``, delete those now below.
 
-    Alg. 5 (UPDATE-NODE of an EST continuation), Alg. 10 lines 9-10 (graph entries) and
-    Alg. 15 lines 17-19 (decision-tree leaves) all read ``xi = xi * xi_decay`` and delete
-    below ``xi_threshold`` (strictly); this is that rule, written once. The caller deletes
-    the items of the returned keys.
+    Alg. 5 (UPDATE-NODE of an EST continuation), Alg. 10 lines 9-12 (graph entries) and
+    Alg. 15 lines 17-21 (decision-tree leaves) all read ``xi = xi * xi_decay`` and delete
+    below ``xi_threshold`` (strictly); this is that rule, written once.
 
     Parameters
     ----------
-    pairs : iterable of (key, item)
-        The items (with a writable ``xi``) and the keys they are deleted by.
+    items : mutable mapping
+        The items (with a writable ``xi``) by the keys they are deleted by.
     decay : float
     threshold : float
 
     Returns
     -------
     list
-        The keys of the items whose decayed xi is below ``threshold``, in ``pairs`` order.
+        The deleted items, in ``items`` order.
 
     Examples
     --------
     >>> from types import SimpleNamespace
     >>> items = {"a": SimpleNamespace(xi=1.0), "b": SimpleNamespace(xi=0.5)}
-    >>> decay_eagerly(items.items(), 0.5, threshold=0.3), items["b"].xi
-    (['b'], 0.25)
+    >>> decay_eagerly(items, 0.5, threshold=0.3), items
+    ([namespace(xi=0.25)], {'a': namespace(xi=0.5)})
     """
     expired = []
-    for key, item in pairs:
+    for key, item in items.items():
         item.xi *= decay
         if item.xi < threshold:
             expired.append(key)
-    return expired
+    return [items.pop(key) for key in expired] if expired else expired
 
 
 class LazyDecay:

@@ -421,10 +421,9 @@ class DifferenceGraph:
         removed = []
         for node in self.nodes.values():  # line 4
             D = node.D
-            if LS:  # lines 5-8: the entries linked to a deleted predecessor go undecayed
-                removed.extend(D.pop(k) for k in [k for k, e in D.items() if e.link in LS])
-            # lines 9-12
-            removed.extend(D.pop(k) for k in decay_eagerly(D.items(), xi_decay, threshold))
+            if LS:  # lines 5-8: the entries linked to a deleted predecessor go, undecayed
+                removed += [D.pop(k) for k in [k for k, e in D.items() if e.link in LS]]
+            removed += decay_eagerly(D, xi_decay, threshold)  # lines 9-12
         for entry in removed:
             self._count_entry(entry.diff, -1)
         self.prune_nodes()

@@ -302,9 +302,7 @@ class ExtendedSequenceTree(SequenceBase, ESTIO):
                     del node.children[a]
                     continue
                 child = edge.child
-                for s in decay_eagerly(child.continuation.items(), st.xi_decay,
-                                       st.xi_threshold):
-                    del child.continuation[s]
+                decay_eagerly(child.continuation, st.xi_decay, st.xi_threshold)
                 if not child.continuation:
                     del node.children[a]
                     continue

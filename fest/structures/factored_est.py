@@ -259,9 +259,10 @@ class FactoredEST(SequenceBase, FactoredIO):
         difference set into its state is ``D[path[j - 1]]``.
         """
         alpha = self.settings.alpha
-        linking, book = self._linking, self._book
+        key_of, next_link = self._linking.key, self._linking.next_link
+        entry_stored, follow = self._book.entry_stored, self._follow
         first = path[0]
-        current = self._follow(self.root, A[first], self._new_tree)  # lines 7-9, 16-17, 19
+        current = follow(self.root, A[first], self._new_tree)  # lines 7-9, 16-17, 19
         store = current.content
         units = store.units
         link = store.add_start(states, D, first, G[first], alpha)  # lines 10-15, 18
@@ -269,22 +270,22 @@ class FactoredEST(SequenceBase, FactoredIO):
         before = first  # lines 21-22: L = l, current = d
         for p in path[1:]:  # line 23 (the states s_2 .. s_{t-1})
             diff = D[before]
-            node = self._follow(current, A[p], self._new_graph)  # lines 24-25, 32-33, 35
+            node = follow(current, A[p], self._new_graph)  # lines 24-25, 32-33, 35
             graph = node.content
-            key = linking.key(diff)
+            key = key_of(diff)
             entry = graph.find(diff, link, key, check=False)  # line 26 (diff: by state_diff)
             if entry is None:  # lines 30, 34: ADD-STATE-DIFF, with R[i]
                 units = graph.units
                 entry, created = graph.add(diff, link, G[p], key, check=False)
                 self._units += graph.units - units
                 if created:
-                    book.entry_stored(self, node, entry, diff[-1] if diff else EMPTY)
+                    entry_stored(self, node, entry, diff[-1] if diff else EMPTY)
                 else:  # the last node already held this link: one entry per link
                     entry.visit(G[p], alpha)
             else:  # lines 27-28
                 entry.visit(G[p], alpha)
             current, before = node, p  # line 37
-            link = linking.next_link(link, entry)
+            link = next_link(link, entry)
 
     def _follow(self, node: Node[Any], action: int, new_child: Callable[[], Any]) -> Any:
         """The child of ``node`` by ``action``: its psi incremented (Alg. 12 lines 9, 25), or
@@ -331,38 +332,33 @@ class FactoredEST(SequenceBase, FactoredIO):
 
     def _update_node(self) -> None:
         """UPDATE-NODE (Alg. 15) as listed, eager decay: every psi and xi decays now."""
-        s = self.settings
+        s = self.settings  # validated: the contents need not check the decay again
+        child_LS = self._linking.child_LS
         stack: list[tuple[Node[Any], frozenset[object]]] = [(self.root, frozenset())]
         while stack:  # iterative: paths can be longer than Python's recursion limit
             node, LS = stack.pop()
             for action in sorted(node.children):  # lines 2-3
                 edge = node.children[action]
                 edge.psi *= s.psi_decay  # line 4
+                child = edge.child
                 if edge.psi < s.psi_threshold:  # lines 5-6
                     del node.children[action]
-                    edge.child.release()
+                    child.release()
                     continue
-                child_LS = self._update_content(edge.child, LS)  # line 8
-                if edge.child.is_empty():  # lines 9-10
+                # line 8: the child's own states first, then (stacked) its children, as the
+                # prose orders it (docs/ambiguities.md#alg15-order)
+                if child.kind == "graph":  # lines 14-15: UPDATE-GRAPH (Alg. 10) with LS
+                    removed = child.content.update(LS, s.xi_decay, s.xi_threshold, check=False)
+                    below = child_LS(LS, removed)
+                else:  # lines 16-23: the tree's deleted leaves are its children's LS (line 21)
+                    below = frozenset(child.content.decay_leaves(s.xi_decay, s.xi_threshold,
+                                                                 check=False))
+                if child.is_empty():  # lines 9-10
                     del node.children[action]
                     continue
-                stack.append((edge.child, child_LS))
+                stack.append((child, below))
         # eager decay visits everything anyway
         self._units = self._count()["total"] - self._shared_units()
-
-    def _update_content(self, node: TreeNode | DiffNode,
-                        LS: frozenset[object]) -> frozenset[object]:
-        """Decay and prune one node's own states (lines 14-23); return LS for its children.
-
-        A node's emptiness depends on its own states only, so updating the content
-        before the children and checking it right away is the order of the prose.
-        """
-        s = self.settings  # validated: the contents need not check the decay again
-        if node.kind == "graph":  # lines 14-15: UPDATE-GRAPH (Alg. 10) with LS
-            removed = node.content.update(LS, s.xi_decay, s.xi_threshold, check=False)
-            return self._linking.child_LS(LS, removed)
-        # lines 16-23: the tree's deleted leaves are its children's LS (line 21)
-        return frozenset(node.content.decay_leaves(s.xi_decay, s.xi_threshold, check=False))
 
     # -- reading ------------------------------------------------------------------------
     def _nodes(self) -> Iterator[tuple[TreeNode | DiffNode, int]]:

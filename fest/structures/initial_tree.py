@@ -195,7 +195,7 @@ class StartStore:
         """
         if check:
             check_decay(xi_decay, threshold, "xi_decay")
-        LS = decay_eagerly(((leaf, leaf) for leaf in self.leaves()), xi_decay, threshold)
+        LS = decay_eagerly({leaf: leaf for leaf in self.leaves()}, xi_decay, threshold)
         for leaf in LS:
             self.prune(leaf)
         return LS

@@ -14,11 +14,13 @@ from fest.structures.history import History
 from fest.structures.initial_tree import InitialStateTree
 
 
-def test_decay_eagerly_multiplies_every_value_and_returns_those_strictly_below() -> None:
+def test_decay_eagerly_multiplies_every_value_and_deletes_those_strictly_below() -> None:
     items = {k: SimpleNamespace(xi=xi) for k, xi in (("a", 1.0), ("b", 0.5), ("c", 0.6))}
+    a, b, c = items["a"], items["b"], items["c"]
     # 0.5 * 0.5 = 0.25 < 0.3; 0.6 * 0.5 = 0.3 is not below 0.3 (strict); 1.0 -> 0.5
-    assert decay_eagerly(items.items(), 0.5, 0.3) == ["b"]
-    assert [items[k].xi for k in "abc"] == [0.5, 0.25, 0.3]
+    assert decay_eagerly(items, 0.5, 0.3) == [b]
+    assert list(items) == ["a", "c"] and (a.xi, b.xi, c.xi) == (0.5, 0.25, 0.3)
+    assert decay_eagerly(items, 0.5, 0.3) == [a, c] and items == {}  # 0.25, 0.15
 
 
 def test_a_graph_counts_its_own_units_by_the_unit_rule() -> None:
