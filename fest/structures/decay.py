@@ -19,14 +19,16 @@ from __future__ import annotations
 import heapq
 import math
 from array import array
-from collections.abc import Hashable
-from typing import Any, NamedTuple
+from collections.abc import Hashable, MutableMapping
+from typing import Any, NamedTuple, TypeVar
 
 from fest.checks import check_int, is_int, is_real
 from fest.errors import InvalidModelError, InvalidSettingsError
 
 __all__ = ["DECAY_MODES", "DecayedValue", "LazyDecay", "RawSlots", "Saved", "check_decay",
-           "restore", "saved"]
+           "decay_eagerly", "restore", "saved"]
+
+K = TypeVar("K")
 
 #: How a structure decays psi and xi: every value at every update, or on read.
 DECAY_MODES = ("eager", "lazy")
@@ -44,6 +46,40 @@ def check_decay(decay: float, threshold: float, name: str = "decay") -> None:
         raise InvalidSettingsError(f"{name} must be in (0, 1], got {decay!r}")
     if not is_real(threshold) or not threshold >= 0.0:
         raise InvalidSettingsError(f"threshold must be >= 0, got {threshold!r}")
+
+
+def decay_eagerly(items: MutableMapping[K, Any], decay: float, threshold: float) -> list[Any]:
+    """The eager decay rule: multiply every xi by ``decay``, delete those now below.
+
+    Alg. 5 (UPDATE-NODE of an EST continuation), Alg. 10 lines 9-12 (graph entries) and
+    Alg. 15 lines 17-21 (decision-tree leaves) all read ``xi = xi * xi_decay`` and delete
+    below ``xi_threshold`` (strictly); this is that rule, written once.
+
+    Parameters
+    ----------
+    items : mutable mapping
+        The items (with a writable ``xi``) by the keys they are deleted by.
+    decay : float
+    threshold : float
+
+    Returns
+    -------
+    list
+        The deleted items, in ``items`` order.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> items = {"a": SimpleNamespace(xi=1.0), "b": SimpleNamespace(xi=0.5)}
+    >>> decay_eagerly(items, 0.5, threshold=0.3), items
+    ([namespace(xi=0.25)], {'a': namespace(xi=0.5)})
+    """
+    expired = []
+    for key, item in items.items():
+        item.xi *= decay
+        if item.xi < threshold:
+            expired.append(key)
+    return [items.pop(key) for key in expired] if expired else expired
 
 
 class LazyDecay:
@@ -328,15 +364,12 @@ def saved(item: Any, name: str) -> Saved:
 
     Examples
     --------
-    >>> class Item(RawSlots):
-    ...     __slots__ = ("_clock", "_stamp", "_value")
-    ...     xi = DecayedValue()
-    ...     def __init__(self, clock):
-    ...         self._clock = clock
-    ...         self.xi = 1.0
+    An edge of a lazily decayed structure, written at update 1 and read at update 2:
+
+    >>> from fest.structures.sequence import LazyEdge, Node
     >>> clock = LazyDecay(0.5, threshold=0.1)
-    >>> _ = clock.advance(); item = Item(clock); _ = clock.advance()
-    >>> item.xi, saved(item, "xi")
+    >>> _ = clock.advance(); edge = LazyEdge(Node(), clock, Node(), 0); _ = clock.advance()
+    >>> edge.psi, saved(edge, "psi")
     (0.5, Saved(value=1.0, stamp=1))
     """
     if _decays_lazily(item, name):

@@ -29,10 +29,10 @@ import networkx as nx
 
 from fest.checks import is_int
 from fest.errors import InvalidModelError, InvalidStateError
-from fest.structures.decay import check_decay
+from fest.structures.decay import check_decay, decay_eagerly
 from fest.structures.initial_tree import StoredValue, value_label
 
-__all__ = ["EMPTY", "DifferenceGraph", "Entry", "GraphNode"]
+__all__ = ["EMPTY", "DifferenceGraph", "Entry", "GraphNode", "InternedDifferenceGraph"]
 
 Label = tuple[int, ...]
 Diff = tuple[tuple[int, int], ...]
@@ -139,9 +139,19 @@ class DifferenceGraph:
         # kept by every change, so that a structure's size is O(1) to read
         self._n_links = self._n_entries = self._n_diff_refs = 0
 
+    #: Units of a graph node by the unit rule: its label (variable, value).
+    NODE_UNITS = 2
+
     def __len__(self) -> int:
         """Number of graph nodes."""
         return len(self.nodes)
+
+    @property
+    def units(self) -> int:
+        """Units of the graph's own items (counters: O(1)): :attr:`NODE_UNITS` a node, 1 a
+        link, 3 an entry (link, R, xi) and :attr:`n_diff_refs` (docs/internals.md#size-units)."""
+        return (self.NODE_UNITS * len(self.nodes) + self._n_links + 3 * self._n_entries
+                + self._n_diff_refs)
 
     @property
     def n_links(self) -> int:
@@ -383,18 +393,17 @@ class DifferenceGraph:
         Entries whose link is in ``LS`` are removed (lines 6-8), the others have xi
         multiplied by ``xi_decay`` and are removed below ``threshold`` (lines 9-12);
         then nodes without entries whose every successor is removed are removed, until
-        nothing changes (lines 14-32), together with the links into them. This is the
-        one place where a graph's xi values decay.
+        nothing changes (lines 14-32), together with the links into them. The decay is
+        :func:`~fest.structures.decay.decay_eagerly`, the rule of every eager structure.
 
         Parameters
         ----------
         LS : collection
             Links of deleted predecessors (decision-tree leaves, or entries in mode
             "exact"); membership is by ``in``.
-        xi_decay : float
-            Multiplier in (0, 1].
-        threshold : float
-            Entries with ``xi < threshold`` after the decay are removed.
+        xi_decay, threshold : float
+            The decay factor in (0, 1] and the pruning threshold (entries end up
+            removed when ``xi < threshold`` after the decay).
 
         Returns
         -------
@@ -404,22 +413,17 @@ class DifferenceGraph:
         Raises
         ------
         InvalidSettingsError
-            If ``xi_decay`` is outside (0, 1] or ``threshold`` is negative (unless
-            ``check=False``).
+            Unless ``check=False``: if :func:`~fest.structures.decay.check_decay` refuses
+            the decay or the threshold.
         """
         if check:
             check_decay(xi_decay, threshold, "xi_decay")
         removed = []
         for node in self.nodes.values():  # line 4
-            for k, entry in list(node.D.items()):  # line 5
-                if entry.link in LS:  # lines 6-8
-                    del node.D[k]
-                    removed.append(entry)
-                    continue
-                entry.xi *= xi_decay  # line 9
-                if entry.xi < threshold:  # lines 10-12
-                    del node.D[k]
-                    removed.append(entry)
+            D = node.D
+            if LS:  # lines 5-8: the entries linked to a deleted predecessor go, undecayed
+                removed += [D.pop(k) for k in [k for k, e in D.items() if e.link in LS]]
+            removed += decay_eagerly(D, xi_decay, threshold)  # lines 9-12
         for entry in removed:
             self._count_entry(entry.diff, -1)
         self.prune_nodes()
@@ -468,3 +472,14 @@ class DifferenceGraph:
                     before = len(node._out)
                     node._out = tuple(target for target in node._out if target not in E)
                     self._n_links -= before - len(node._out)
+
+
+class InternedDifferenceGraph(DifferenceGraph):
+    """A difference graph whose node labels count as one reference to an interned label.
+
+    The same graph; only the unit rule differs (Factored-EST with delta-coded starts counts
+    the interned labels once for the whole structure: docs/internals.md#delta-starts).
+    """
+
+    __slots__ = ()
+    NODE_UNITS = 1

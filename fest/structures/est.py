@@ -14,16 +14,17 @@ instead of O(size) (docs/internals.md#decay).
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from functools import partial
+from typing import Any, ClassVar
 
-import networkx as nx
-
-from fest.errors import InvalidActionError, InvalidModelError
+from fest.errors import InvalidActionError
 from fest.settings import Settings, check_settings
-from fest.structures.decay import DecayedValue, LazyDecay, RawSlots, Saved, restore
+from fest.structures.decay import DecayedValue, LazyDecay, RawSlots, decay_eagerly
+from fest.structures.est_io import ESTIO
 from fest.structures.history import History, ProbableHistories, check_history, probable_paths
 from fest.structures.packed import PackedEST
-from fest.structures.sequence import Node, SequenceBase, SequenceStructure
+from fest.structures.sequence import EagerBook, LazyBook, Node, SequenceBase, SequenceStructure
 
 __all__ = ["Cursor", "ESTNode", "ExtendedSequenceTree", "update_tree"]
 
@@ -104,7 +105,59 @@ class Cursor:
         return best[0]
 
 
-class ExtendedSequenceTree(SequenceBase):
+class ESTEagerBook(EagerBook):
+    """Eager decay of an EST: plain tuples, and :meth:`ExtendedSequenceTree._update_node`."""
+
+    @staticmethod
+    def new_tuple(est: ExtendedSequenceTree, node: ESTNode, state: State, R: float) -> _Tuple:
+        """A tuple ``<state, 1, R>``."""
+        return _Tuple(R)
+
+    @staticmethod
+    def update(est: ExtendedSequenceTree) -> None:
+        """Alg. 5's UPDATE-NODE, every value at once."""
+        est._update_node()
+
+
+class ESTLazyBook(LazyBook):
+    """Lazy decay of an EST: tuples whose xi decays on read, updates from the queues."""
+
+    @staticmethod
+    def new_tuple(est: ExtendedSequenceTree, node: ESTNode, state: State, R: float) -> _Tuple:
+        """A tuple ``<state, 1, R>`` whose xi decays on read; it knows its node and state."""
+        return _LazyTuple(R, est._xi, node, state)
+
+    @classmethod
+    def update(cls, est: ExtendedSequenceTree) -> None:
+        """UPDATE-NODE from the expiry queues: remove what the eager update removes.
+
+        Eager removes, in one update, every edge whose psi falls below its threshold (with
+        its subtree), every tuple whose xi does, and every node left with an empty
+        continuation (with its edge and subtree). That set does not depend on the order of
+        the removals, so it is built here from what expires at this update.
+        """
+        forget = partial(cls.forget, est)
+        for edge in est._psi.advance():
+            if edge.parent is not None:  # not gone with an ancestor
+                est._remove(edge, forget)
+        for entry in est._xi.advance():
+            node = entry.node
+            if node.continuation.get(entry.state) is entry:  # not gone with a subtree
+                del node.continuation[entry.state]
+                est._units -= len(entry.state) + 2
+                if not node.continuation:
+                    est._remove(node.up, forget)
+
+    @staticmethod
+    def forget(est: ExtendedSequenceTree, node: ESTNode) -> None:
+        """Take the tuples of a removed node out of the queue."""
+        for state, entry in node.continuation.items():
+            est._xi.forget(entry)
+            est._units -= len(state) + 2
+        node.continuation = {}  # marks its tuples as removed
+
+
+class ExtendedSequenceTree(SequenceBase, ESTIO):
     """Extended Sequence Tree (Sec. 2.3.1): ADD-HISTORY and UPDATE-NODE of Alg. 5.
 
     Parameters
@@ -126,6 +179,7 @@ class ExtendedSequenceTree(SequenceBase):
     --------
     fest.structures.factored_est.FactoredEST : the factored form (initial states in decision
         trees, differences in graphs).
+    fest.structures.est_io.ESTIO : its :meth:`restore_child` and :meth:`to_networkx`.
 
     Examples
     --------
@@ -145,6 +199,8 @@ class ExtendedSequenceTree(SequenceBase):
     >>> lazy.update(); lazy.paths()
     {(3,): (0.5, {(0, 0): (0.99, 1.0)})}
     """
+
+    BOOKS: ClassVar[Mapping[str, Any]] = {"eager": ESTEagerBook, "lazy": ESTLazyBook}
 
     def __init__(self, settings: Settings, decay_mode: str = "eager") -> None:
         super().__init__(settings, decay_mode)
@@ -218,21 +274,23 @@ class ExtendedSequenceTree(SequenceBase):
 
     def _new_tuple(self, node: ESTNode, state: State, R: float) -> _Tuple:
         """A new tuple ``<state, 1, R>`` for ``node``'s continuation."""
-        return _LazyTuple(R, self._xi, node, state) if self.decay_mode == "lazy" else _Tuple(R)
+        return self._book.new_tuple(self, node, state, R)
 
     def update(self) -> None:
-        """UPDATE-NODE of the root (Alg. 5 line 6), eager: decay every value and prune.
+        """UPDATE-NODE of the root (Alg. 5 line 6): decay every value and prune.
 
         Every edge's psi is multiplied by ``psi_decay`` and every tuple's xi by ``xi_decay``.
         An edge with psi below ``psi_threshold`` is deleted with its subtree; a tuple with xi
         below ``xi_threshold`` is deleted, and a node whose continuation becomes empty is
         deleted with its subtree and its parent edge. "Below" is strict (< threshold).
 
-        With ``decay_mode="lazy"`` the same items are removed (:meth:`_update_lazy`).
+        With ``decay_mode="lazy"`` the same items are removed from the expiry queues
+        (:class:`ESTLazyBook`).
         """
-        if self.decay_mode == "lazy":
-            self._update_lazy()
-            return
+        self._book.update(self)
+
+    def _update_node(self) -> None:
+        """UPDATE-NODE as Alg. 5 reads it: every value decays now (eager decay)."""
         st = self.settings
         stack = [self.root]
         while stack:  # iterative: paths can be longer than Python's recursion limit
@@ -244,83 +302,12 @@ class ExtendedSequenceTree(SequenceBase):
                     del node.children[a]
                     continue
                 child = edge.child
-                for s in list(child.continuation):
-                    entry = child.continuation[s]
-                    entry.xi *= st.xi_decay
-                    if entry.xi < st.xi_threshold:
-                        del child.continuation[s]
+                decay_eagerly(child.continuation, st.xi_decay, st.xi_threshold)
                 if not child.continuation:
                     del node.children[a]
                     continue
                 stack.append(child)
         self._units = self._count()["total"]  # eager decay visits everything anyway
-
-    def _update_lazy(self) -> None:
-        """UPDATE-NODE from the expiry queues: remove what the eager update removes.
-
-        Eager removes, in one update, every edge whose psi falls below its threshold (with
-        its subtree), every tuple whose xi does, and every node left with an empty
-        continuation (with its edge and subtree). That set does not depend on the order of
-        the removals, so it is built here from what expires at this update.
-        """
-        for edge in self._psi.advance():
-            if edge.parent is not None:  # not gone with an ancestor
-                self._remove(edge, self._forget)
-        for entry in self._xi.advance():
-            node = entry.node
-            if node.continuation.get(entry.state) is entry:  # not gone with a subtree
-                del node.continuation[entry.state]
-                self._units -= len(entry.state) + 2
-                if not node.continuation:
-                    self._remove(node.up, self._forget)
-
-    def _forget(self, node: ESTNode) -> None:
-        """Take the tuples of a removed node out of the queue."""
-        for state, entry in node.continuation.items():
-            self._xi.forget(entry)
-            self._units -= len(state) + 2
-        node.continuation = {}  # marks its tuples as removed
-
-    def restore_child(self, parent: ESTNode, action: int, psi: Saved,
-                      continuation: Sequence[tuple[State, Saved, float]]) -> ESTNode:
-        """Rebuild one stored node below ``parent`` (loading a saved tree).
-
-        Parameters
-        ----------
-        parent : ESTNode
-            The root or a node restored before.
-        action : int
-            The action of the new edge.
-        psi : Saved
-            The edge's psi (:attr:`clock` must be restored first under lazy decay).
-        continuation : sequence of (state, Saved, float)
-            The tuples ``<s, xi, R>`` of the node, in their stored order.
-
-        Returns
-        -------
-        ESTNode
-
-        Raises
-        ------
-        InvalidModelError
-            If ``parent`` has an edge ``action`` already, the continuation is empty or
-            repeats a state, or a value does not fit the decay
-            (:func:`fest.structures.decay.restore`).
-        """
-        if action in parent.children:
-            raise InvalidModelError(f"action {action} appears twice under one node")
-        if not continuation:
-            raise InvalidModelError("a node without continuation is never stored")
-        node = self._new_child(parent, action)
-        self._units += 3
-        restore(parent.children[action], "psi", psi)
-        for state, xi, R in continuation:
-            if state in node.continuation:
-                raise InvalidModelError(f"state {state} appears twice in a continuation")
-            entry = node.continuation[state] = self._new_tuple(node, state, float(R))
-            self._units += len(state) + 2
-            restore(entry, "xi", xi)
-        return node
 
     def actions_at(self, state: State) -> list[tuple[int, float]]:
         """Root choices usable in ``state``: (edge action, stored R of ``state`` there).
@@ -361,6 +348,7 @@ class ExtendedSequenceTree(SequenceBase):
         Returns
         -------
         fest.structures.packed.PackedEST
+            The copy, independent of the tree's later changes.
 
         Examples
         --------
@@ -451,28 +439,6 @@ class ExtendedSequenceTree(SequenceBase):
             continuations += sum(len(s) + 2 for s in node.continuation)
         return {"edges": edges, "continuations": continuations,
                 "total": edges + continuations}
-
-    def to_networkx(self) -> nx.DiGraph:
-        """The tree as a DiGraph: node 0 is the root; nodes carry ``continuation`` (a dict
-        state -> (xi, R)) and ``sequence`` (the action path); edges carry ``action``, ``psi``.
-
-        Examples
-        --------
-        >>> est = ExtendedSequenceTree(Settings())
-        >>> est.add_history(History([(0,), (1,), (2,)], [2, 0], [0.0, 1.0]))
-        >>> g = est.to_networkx()
-        >>> sorted(g.edges(data="action"))
-        [(0, 1, 2), (1, 2, 0)]
-        """
-        g = nx.DiGraph()
-        g.add_node(0, continuation={}, sequence=())
-        ids = {(): 0}
-        for path, psi, node in sorted(self._walk(), key=lambda item: (len(item[0]), item[0])):
-            ids[path] = len(ids)
-            g.add_node(ids[path], sequence=path,
-                       continuation={s: (e.xi, e.R) for s, e in node.continuation.items()})
-            g.add_edge(ids[path[:-1]], ids[path], action=path[-1], psi=psi)
-        return g
 
 
 def update_tree(structure: SequenceStructure, episode_history: History,
