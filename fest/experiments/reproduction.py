@@ -325,7 +325,7 @@ def folders(size: str, root: Path = Path("."),
     """Output locations of a size: ``results``, ``figures`` and the ``claims`` file.
 
     The claims go with the results: into ``docs/claims.md`` for the full size in its default
-    folder, else into the results folder (also a full run's, given another ``results``).
+    folder, else into the results folder (also a full run's, given another folder).
 
     Parameters
     ----------
@@ -343,10 +343,12 @@ def folders(size: str, root: Path = Path("."),
     'docs/claims.md'
     >>> folders("full", results=Path("/tmp/mine"))["claims"].as_posix()
     '/tmp/mine/claims.md'
+    >>> folders("full", results=Path("data/results/full"))["claims"].as_posix()
+    'docs/claims.md'
     """  # noqa: E501
-    chosen = results
-    results = root / "data" / "results" / size if chosen is None else Path(chosen)
-    claims = root / "docs" / "claims.md" if size == "full" and chosen is None \
+    default = root / "data" / "results" / size
+    results = default if results is None else Path(results)
+    claims = root / "docs" / "claims.md" if size == "full" and results == default \
         else results / "claims.md"
     return {"results": results, "figures": root / "data" / "figures" / size, "claims": claims}
 
