@@ -176,9 +176,9 @@ class Plan:
 
 
 #: The thesis' size and the quick one (a 300-step cap keeps the literal taxi runs in budget;
-#: 3 runs of SPITI and TeXDYNA, whose taxi runs take seconds each, keep ``make run`` short).
+#: 2 runs of SPITI and TeXDYNA, whose taxi runs take seconds each, keep ``make run`` short).
 PLANS = {"full": Plan(runs=100, episodes=50),
-         "quick": Plan(runs=10, episodes=50, max_steps={"literal": 300}, structure_runs=3)}
+         "quick": Plan(runs=10, episodes=50, max_steps={"literal": 300}, structure_runs=2)}
 
 
 def plan_jobs(plan: Plan, domains: Iterable[str] = CHAPTER4_DOMAINS,
@@ -252,7 +252,7 @@ def plan_jobs(plan: Plan, domains: Iterable[str] = CHAPTER4_DOMAINS,
 #: The quick plan's experiments where its expectation was measured: wall seconds with this many
 #: workers on a 2-core machine (``make run``, after install). Printed by ``fest reproduce`` when
 #: no earlier run of the same jobs is in the results folder.
-QUICK_REFERENCE = {"seconds": 150.0, "workers": 2}
+QUICK_REFERENCE = {"seconds": 145.0, "workers": 2}
 
 
 def job_labels(jobs: Iterable[Job]) -> list[str]:
@@ -294,7 +294,8 @@ def expected_seconds(plan: Plan, jobs: Sequence[Job], workers: int,
     except (OSError, ValueError):
         pass
     if meta.get("jobs") == labels and meta.get("size") == plan.size and \
-            meta.get("runs") == plan.runs and "experiments_seconds" in meta:
+            meta.get("runs") == plan.runs and \
+            meta.get("structure_runs") == plan.structure_runs and "experiments_seconds" in meta:
         then = parallel(int(meta.get("workers", 1)))
         return (meta["experiments_seconds"] * then / parallel(workers),
                 f"the last run of these jobs in {Path(results_dir).as_posix()}")

@@ -178,7 +178,8 @@ def reproduce(plan: Plan, domains: Sequence[str] = CHAPTER4_DOMAINS,
         else:  # resumable: one file per run under results/runs
             results = run_jobs(jobs, results_dir / "runs", workers, progress)
         seconds = time.perf_counter() - started
-        meta = {"size": size, "runs": plan.runs, "episodes": plan.episodes, "seed": plan.seed,
+        meta = {"size": size, "runs": plan.runs, "structure_runs": plan.structure_runs,
+                "episodes": plan.episodes, "seed": plan.seed,
                 "pairing": plan.pairing,
                 "readings": {r: plan.settings(r).to_dict() for r in readings},
                 "domains": sorted({j.domain for j in jobs}),

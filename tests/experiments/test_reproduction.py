@@ -25,7 +25,7 @@ def test_plans_and_jobs() -> None:
     assert [(j.domain, j.method, j.settings.max_steps, j.runs) for j in jobs] == [
         ("coffee", m, 300, 10) for m in ("q", "est", "fest")] + [
         ("taxi-loc", m, 300, 10) for m in ("q", "est", "fest", "hexq")] + [
-        (d, m, 300, 3) for d in ("coffee", "taxi-loc") for m in ("spiti", "texdyna")]
+        (d, m, 300, 2) for d in ("coffee", "taxi-loc") for m in ("spiti", "texdyna")]
     # SPITI and TeXDYNA read only what the readings share: they run under one of them
     both = P.plan_jobs(quick, ["coffee"], ["literal", "working"])
     assert [(j.reading, j.method) for j in both if j.method in P.STRUCTURE_METHODS] == [
@@ -52,8 +52,8 @@ def test_expected_seconds_come_from_the_last_run_of_the_same_jobs(tmp_path, monk
     plan = P.Plan(runs=2, episodes=3)
     jobs = P.plan_jobs(plan, ["coffee"], ["working"])
     assert P.expected_seconds(plan, jobs, 2, tmp_path) is None  # nothing measured yet
-    meta = {"size": "custom", "runs": 2, "experiments_seconds": 120.0, "workers": 1,
-            "jobs": P.job_labels(jobs)}
+    meta = {"size": "custom", "runs": 2, "structure_runs": None, "experiments_seconds": 120.0,
+            "workers": 1, "jobs": P.job_labels(jobs)}
     (tmp_path / P.META_FILE).write_text(json.dumps(meta))
     seconds, source = P.expected_seconds(plan, jobs, 2, tmp_path)
     assert seconds == 60.0 and str(tmp_path.as_posix()) in source
@@ -61,6 +61,8 @@ def test_expected_seconds_come_from_the_last_run_of_the_same_jobs(tmp_path, monk
     # other jobs, or as many runs, measured nothing comparable
     assert P.expected_seconds(plan, jobs[:1], 2, tmp_path) is None
     assert P.expected_seconds(P.Plan(runs=3, episodes=3), jobs, 2, tmp_path) is None
+    assert P.expected_seconds(P.Plan(runs=2, episodes=3, structure_runs=1), jobs, 2,
+                              tmp_path) is None
     # the quick plan's own jobs fall back on the reference, scaled by the workers
     quick = P.PLANS["quick"]
     alone, _ = P.expected_seconds(quick, P.plan_jobs(quick), 1, tmp_path)
