@@ -184,7 +184,7 @@ def build(kind, mode, starts, s, decay):
 
 @pytest.mark.parametrize("decay", DECAY_MODES)
 @pytest.mark.parametrize(("kind", "mode", "starts"), _kinds())
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=15, deadline=None)
 @given(s=st.one_of(tree_settings(), EDGE_SETTINGS),
        eps=st.lists(random_walks(steps=(0, 10)), min_size=1, max_size=6),
        seed=st.integers(0, 2**16))

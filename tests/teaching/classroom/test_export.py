@@ -429,20 +429,27 @@ REBINDINGS = {
 }
 
 
-@pytest.mark.parametrize("rebinding", REBINDINGS)
-def test_an_answer_cell_cannot_rebind_what_grades_it(tmp_path: Path, rebinding: str) -> None:
-    """The answer 9 is wrong (the update gives 1); every way of making the check say
-    "correct" from the answer cell is undone before the check cell runs."""
+@pytest.fixture(scope="module")
+def rebinding_teacher(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A teacher's copy whose answer 9 is wrong (the update gives 1)."""
     cells = [nbformat.v4.new_code_cell("from fest.teaching import exercises"),
              nbformat.v4.new_code_cell(f"{BEGIN}\nanswer = 9.0\n{END}",
                                        metadata={"nbgrader": {"grade_id": "ex1-answer",
                                                               "solution": True}}),
              nbformat.v4.new_code_cell("exercises.check_q_update(0.0, 1.0, [0.5, 2.0], "
                                        "alpha=0.5, gamma=0.5, answer=answer)")]
-    teacher = tmp_path / "teacher" / "t.ipynb"
-    teacher.parent.mkdir()
+    teacher = tmp_path_factory.mktemp("teacher") / "t.ipynb"
     nbformat.write(annotate(nbformat.v4.new_notebook(cells=cells), "t.ipynb"), teacher)
     assert [r.status for r in check_notebook(teacher)] == ["not yet"]
+    return teacher
+
+
+@pytest.mark.parametrize("rebinding", REBINDINGS)
+def test_an_answer_cell_cannot_rebind_what_grades_it(tmp_path: Path, rebinding: str,
+                                                     rebinding_teacher: Path) -> None:
+    """Every way of making the check say "correct" from the answer cell is undone before the
+    check cell runs."""
+    teacher = rebinding_teacher
     export(teacher, tmp_path / "ana")
     _answer_cell(tmp_path / "ana" / "t.ipynb", "ex1-answer",
                  f"answer = 9.0\n{REBINDINGS[rebinding]}")

@@ -6,6 +6,7 @@ NotImplementedError; a check cell may fail on the missing answer)."""
 from __future__ import annotations
 
 import os
+import re
 import tempfile
 from pathlib import Path
 
@@ -22,9 +23,23 @@ READERS = sorted(p.name for p in (ROOT / "notebooks").glob("*.ipynb")
                  if "fest.data.path(" in p.read_text(encoding="utf-8"))
 
 
+#: The one reader run end to end from an exported copy (the quickest; every notebook already
+#: runs once under nbval, and the others reach their data the same way, checked below).
+RUN_OUTSIDE = "14_conclusion.ipynb"
+
+
 def test_the_data_readers_are_found() -> None:
     assert {"08_hexq.ipynb", "09_experiments.ipynb", "10_scaling.ipynb",
-            "13_learning_the_structure.ipynb"} <= set(READERS)
+            "13_learning_the_structure.ipynb", RUN_OUTSIDE} <= set(READERS)
+
+
+@pytest.mark.parametrize("name", READERS)
+def test_readers_reach_data_only_through_the_package(name: str) -> None:
+    """No code cell opens a path relative to the notebook's folder (``../data``, ``data/``)."""
+    nb = nbformat.read(ROOT / "notebooks" / name, as_version=4)
+    relative = [i + 1 for i, cell in enumerate(nb.cells) if cell.cell_type == "code"
+                and re.search(r"[\"'](\.\./)*data/", cell.source)]
+    assert not relative, (name, relative)   # cells numbered from 1, as JupyterLab does
 
 
 @pytest.fixture(scope="module")
@@ -50,9 +65,9 @@ def _execute(path: Path) -> nbformat.NotebookNode:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", READERS)
-def test_a_student_copy_runs_outside_the_repository(name: str, exported: Path,
+def test_a_student_copy_runs_outside_the_repository(exported: Path,
                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    name = RUN_OUTSIDE
     monkeypatch.delenv("FEST_DATA", raising=False)
     monkeypatch.chdir(exported)
     nb = _execute(exported / name)
