@@ -88,7 +88,7 @@ notebooks: $(DEV_STAMP)
 	$(PY) tools/run_notebooks.py
 
 $(BROWSER_STAMP): pyproject.toml constraints.txt $(DEV_STAMP)
-	timeout 900 $(PY) -m pip install -c constraints.txt -e ".[dev,compare,cluster,site,browser]" > $(VENV)/pip-install.log 2>&1 \
+	timeout 900 $(PY) -m pip install --no-compile -c constraints.txt -e ".[dev,compare,cluster,site,browser]" > $(VENV)/pip-install.log 2>&1 \
 	  || { tail -n 40 $(VENV)/pip-install.log >&2; exit 1; }
 	touch $@
 
@@ -101,14 +101,16 @@ $(PY):
 
 # Editable installs, so the stamps stay valid while the sources change. pip prints harmless
 # warnings about extra package indexes: its output goes to a log shown only on failure.
+# --no-compile: Python compiles what is imported when it is first imported; pip would compile
+# every installed file (a third of the install's time).
 $(RUN_STAMP): pyproject.toml constraints.txt | $(PY)
-	timeout 900 $(PY) -m pip install -c constraints.txt -e . > $(VENV)/pip-install.log 2>&1 \
+	timeout 900 $(PY) -m pip install --no-compile -c constraints.txt -e . > $(VENV)/pip-install.log 2>&1 \
 	  || { tail -n 40 $(VENV)/pip-install.log >&2; exit 1; }
 	$(PY) -c "import matplotlib.pyplot"
 	touch $@
 
 $(DEV_STAMP): pyproject.toml constraints.txt | $(PY)
-	timeout 900 $(PY) -m pip install -c constraints.txt -e ".[dev,compare,cluster,site]" > $(VENV)/pip-install.log 2>&1 \
+	timeout 900 $(PY) -m pip install --no-compile -c constraints.txt -e ".[dev,compare,cluster,site]" > $(VENV)/pip-install.log 2>&1 \
 	  || { tail -n 40 $(VENV)/pip-install.log >&2; exit 1; }
 	$(PY) -c "import matplotlib.pyplot"
 	touch $@ $(RUN_STAMP)

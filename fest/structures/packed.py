@@ -82,7 +82,7 @@ def _row_key(row: Sequence[int], width: int) -> np.ndarray | None:
 
 def _find(keys: np.ndarray, lo: int, hi: int, key: Any) -> int | None:
     """The position of ``key`` in the sorted ``keys[lo:hi]``, or None."""
-    i = lo + int(np.searchsorted(keys[lo:hi], key))
+    i = lo + int(keys[lo:hi].searchsorted(key))
     return i if i < hi and keys[i] == key else None
 
 
@@ -544,8 +544,7 @@ class PackedFactoredEST(_PackedTree):
     def _record(self, state: State) -> int | None:
         """The number of the record of ``state`` (delta-coded starts), or None."""
         h = hash(state)
-        lo, hi = int(np.searchsorted(self.rec_hash, h)), \
-            int(np.searchsorted(self.rec_hash, h, side="right"))
+        lo, hi = int(self.rec_hash.searchsorted(h)), int(self.rec_hash.searchsorted(h, "right"))
         for r in range(lo, hi):
             if self._decode(r) == state:
                 return r
@@ -589,8 +588,8 @@ class PackedFactoredEST(_PackedTree):
             path.append(n)
         last = path[-1]
         lo, hi = int(self.entry_start[last]), int(self.entry_start[last + 1])
-        lo = lo + int(np.searchsorted(self.entry_link[lo:hi], link))
-        hi = lo + int(np.searchsorted(self.entry_link[lo:hi], link, side="right"))
+        links = self.entry_link[lo:hi]
+        lo, hi = lo + int(links.searchsorted(link)), lo + int(links.searchsorted(link, "right"))
         if self.mode == "thesis":
             return lo if lo < hi else None
         key = path[:-1] if S else []

@@ -108,13 +108,19 @@ def psi_by_path(structure) -> dict:
     return dict(sorted(out.items()))
 
 
+#: At most this many continuations are looked up per structure (every k-th, all when fewer): a
+#: packed lookup costs ~0.2 ms and the learned F-ESTs hold up to ~7,000 continuations.
+LOOKUPS = 1000
+
+
 def same_values(live, packed) -> None:
     assert packed.sequences() == psi_by_path(live)
     assert packed.size() == live.size()
     if isinstance(live, ExtendedSequenceTree):
         assert packed.paths() == live.paths()
         return
-    for c in live.continuations():
+    continuations = list(live.continuations())
+    for c in continuations[::max(1, -(-len(continuations) // LOOKUPS))]:
         assert packed.lookup(c.states, c.actions) == (c.R, c.xi)
 
 
