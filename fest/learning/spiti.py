@@ -4,7 +4,8 @@ SDYNA (Degris, Sigaud & Wuillemin, "Learning the structure of factored Markov de
 processes in reinforcement learning problems", ICML 2006) interleaves three phases at every
 step, as the thesis describes them:
 
-- **acting**: epsilon-greedy on the current Q trees (ties uniformly at random);
+- **acting**: epsilon-greedy on the current Q trees (ties uniformly at random; values within
+  ``TIE_TOLERANCE`` of the best tie, as in SVI's policy tree: :func:`tie_to_best`);
 - **learning**: the observed ``(s, a, r, s')`` updates the ITI trees of the model
   (:class:`fest.learning.iti.ModelLearner`, UPDATE-FMDP);
 - **planning**: incremental SVI: at most ``max_sweeps`` Bellman backups of the last value
@@ -32,12 +33,12 @@ from fest.learning.episode import EpisodeResult
 from fest.learning.iti import MIN_SAMPLES, SIGNIFICANCE, Change, ModelLearner
 from fest.learning.policies import epsilon_greedy
 from fest.models.factored import FactoredMDP
-from fest.models.sdp import merge, prime, structured_value_iteration
+from fest.models.sdp import TIE_TOLERANCE, merge, prime, structured_value_iteration
 from fest.models.tree import Tree
 from fest.settings import Settings, check_settings
 
 __all__ = ["MAX_SWEEPS", "PLAN_EVERY", "PLAN_ON_NEW", "SKIP_UNCHANGED", "SPITI", "THETA",
-           "Backups", "bellman_sweeps"]
+           "Backups", "bellman_sweeps", "tie_to_best"]
 
 #: Default number of observations between two planning phases (aGrUM's).
 PLAN_EVERY = 100
@@ -116,6 +117,25 @@ def bellman_sweeps(fmdp: FactoredMDP, value: Tree | None, sweeps: int,
     return Backups(merge(solution.value, V, "sum"),
                    {name: merge(q, V, "sum") for name, q in solution.q.items()},
                    solution.converged, solution.iterations)
+
+
+def tie_to_best(q: list[float], tolerance: float = TIE_TOLERANCE) -> list[float]:
+    """``q`` with every value within ``tolerance`` of the largest set to the largest.
+
+    The acting phase reads its Q values through this, so that actions tied up to the
+    planner's own tie tolerance (SVI keeps them all in a policy leaf,
+    :func:`fest.models.sdp.argmax_merge`) are drawn uniformly: Q values that differ by
+    rounding only (leaves are rounded to 12 decimals, a planning phase stops within
+    ``theta``) would otherwise make one of them the greedy action
+    (docs/ambiguities.md#spiti).
+
+    Examples
+    --------
+    >>> tie_to_best([1.0, 1.0 - 1e-12, 0.5])
+    [1.0, 1.0, 0.5]
+    """
+    top = max(q)
+    return [top if v >= top - tolerance else v for v in q]
 
 
 class SPITI:
@@ -225,8 +245,8 @@ class SPITI:
 
     # -- acting -----------------------------------------------------------------------
     def choose(self, s: Obs, epsilon: float) -> int:
-        """Epsilon-greedy on the Q trees (the acting phase)."""
-        return epsilon_greedy(np.array(self.q_values(s)), epsilon, self.rng)
+        """Epsilon-greedy on the Q trees (the acting phase); near ties by :func:`tie_to_best`."""
+        return epsilon_greedy(np.array(tie_to_best(self.q_values(s))), epsilon, self.rng)
 
     def observe(self, s: Obs, a: int, r: float, s_next: Obs, terminated: bool) -> float:
         """The learning phase, and the planning phase when it is due; its wall time."""

@@ -34,7 +34,7 @@ import numpy as np
 from fest.learning.episode import EpisodeResult
 from fest.learning.iti import ModelLearner
 from fest.learning.policies import greedy
-from fest.learning.spiti import SPITI
+from fest.learning.spiti import SPITI, tie_to_best
 from fest.models.factored import ActionDBN, FactoredMDP
 from fest.models.sdp import TIE_TOLERANCE, TreeSolution, structured_value_iteration
 from fest.models.tree import Tree, Variable
@@ -382,7 +382,8 @@ class TeXDYNA(SPITI):
 
         An option is chosen greedily only when its :meth:`option_value` beats every
         primitive's Q by more than ``TIE_TOLERANCE`` (ties among such options at random);
-        otherwise the best primitive (ties at random). When the last planning phase
+        otherwise the best primitive (ties at random, near ties by
+        :func:`~fest.learning.spiti.tie_to_best`). When the last planning phase
         converged, options are not valued: the value is then the optimal value of the
         learned model, which no option's value exceeds (``Q*(s, o) <= V*(s)``), so the
         best primitive is chosen (docs/ambiguities.md#texdyna).
@@ -407,7 +408,7 @@ class TeXDYNA(SPITI):
             best = [o for o, v in zip(available, values, strict=True) if v == max(values)]
             return self._start(best[int(self.rng.integers(len(best)))] if len(best) > 1
                                else best[0], labels)
-        return self._primitive(labels, greedy(np.array(q), self.rng))
+        return self._primitive(labels, greedy(np.array(tie_to_best(q)), self.rng))
 
     def _primitive(self, labels: Mapping[str, Any], a: int) -> int:
         self._last = (labels, self.env.actions[a])

@@ -1,6 +1,9 @@
 """SPITI and TeXDYNA: seeded runs, the runner, exits against HEXQ's, options reaching exits.
 
 - Same seed, same numbers, through :func:`fest.experiments.run` (the methods are in METHODS).
+- Acting: Q values within the planner's tie tolerance are tied (drawn uniformly), and the
+  reproduction's run 9 on taxi, whose near-flat values once held the taxi away from the
+  passenger for 36 episodes of 10,000 steps, finishes every episode.
 - SPITI's planning phase on its model is SVI warm-started (checked in tests/test_iti.py); here
   a SPITI run on taxi-loc ends with episodes of optimal length, and a skipped planning phase
   (``skip_unchanged``) is one that would have given the same value.
@@ -43,6 +46,39 @@ def test_same_seed_same_numbers(method):
     columns = ["steps", "reward", "tree_size", "active_steps"]
     assert first[columns].equals(second[columns])
     assert (first.steps > 0).all()
+
+
+@pytest.mark.parametrize("method", ["spiti", "texdyna"])
+def test_values_that_differ_by_rounding_only_are_tied(method):
+    """Taxi's four moves worth the same up to one unit of the 12th decimal (as after a
+    planning phase whose value kept a residue of 1e-7) and the two others far less: the
+    greedy choice draws the four moves uniformly, as SVI keeps them all in its policy."""
+    env = fest.make("taxi")
+    agent = (SPITI if method == "spiti" else TeXDYNA)(env, WORKING, rng=0)
+    q = [8.3427e-8, 8.3428e-8, 8.3427e-8, 8.3428e-8, -10.0, -10.0]
+    agent.q_trees = {a: Tree.leaf(v) for a, v in zip(env.actions, q, strict=True)}
+    agent._converged = True  # TeXDYNA: no option is valued after a converged plan
+    s, _ = env.reset(seed=0)
+    counts = np.bincount([agent.choose(s, 0.0) for _ in range(400)], minlength=6)
+    assert counts[4:].tolist() == [0, 0]
+    assert counts[:4].min() > 60  # each of the four moves about 100 times in 400
+    assert fest.learning.spiti.tie_to_best(q) == [8.3428e-8] * 4 + [-10.0, -10.0]
+    assert fest.learning.spiti.tie_to_best([1.0, 1.0 - 1e-6]) == [1.0, 1.0 - 1e-6]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("method", ["spiti", "texdyna"])
+def test_reproduction_run_9_on_taxi_finishes_every_episode(method):
+    """Run 9 of ``fest reproduce`` (seed 0, working reading). Its first 4 episodes end with a
+    learned pickup reward that mixes the legal pickup at G with illegal ones (mean -8.7), so
+    every waiting state is worth the same, 0 up to a residue; when rounding ranked the moves,
+    the greedy taxi kept to x <= 3 and episodes 5-40 reached 10,000 steps. With ties at
+    random it reaches G, and 8 episodes end with the shortest greedy path."""
+    rows, agent = fest.experiments.run_one("taxi", method, run=9, episodes=8, seed=0,
+                                           settings=WORKING)
+    assert not rows.truncated.any()
+    greedy = [agent.run_episode(learn=False) for _ in range(3)]
+    assert {r.steps for r in greedy} == {shortest_steps(agent.env)}
 
 
 def test_bad_parameters():
