@@ -129,6 +129,18 @@ def tie_to_best(q: list[float], tolerance: float = TIE_TOLERANCE) -> list[float]
     ``theta``) would otherwise make one of them the greedy action
     (docs/ambiguities.md#spiti).
 
+    Parameters
+    ----------
+    q : list of float
+        Q(s, a) of every action.
+    tolerance : float
+        Values at least ``max(q) - tolerance`` tie with the largest (default SVI's
+        :data:`fest.models.sdp.TIE_TOLERANCE`).
+
+    Returns
+    -------
+    list of float
+
     Examples
     --------
     >>> tie_to_best([1.0, 1.0 - 1e-12, 0.5])

@@ -2,8 +2,8 @@
 
 - Same seed, same numbers, through :func:`fest.experiments.run` (the methods are in METHODS).
 - Acting: Q values within the planner's tie tolerance are tied (drawn uniformly), and the
-  reproduction's run 9 on taxi, whose near-flat values once held the taxi away from the
-  passenger for 36 episodes of 10,000 steps, finishes every episode.
+  reproduction's run 9 on taxi, whose near-flat values ranked by rounding would hold the taxi
+  away from the passenger for 36 episodes of 10,000 steps, finishes every episode.
 - SPITI's planning phase on its model is SVI warm-started (checked in tests/test_iti.py); here
   a SPITI run on taxi-loc ends with episodes of optimal length, and a skipped planning phase
   (``skip_unchanged``) is one that would have given the same value.
@@ -71,9 +71,9 @@ def test_values_that_differ_by_rounding_only_are_tied(method):
 def test_reproduction_run_9_on_taxi_finishes_every_episode(method):
     """Run 9 of ``fest reproduce`` (seed 0, working reading). Its first 4 episodes end with a
     learned pickup reward that mixes the legal pickup at G with illegal ones (mean -8.7), so
-    every waiting state is worth the same, 0 up to a residue; when rounding ranked the moves,
-    the greedy taxi kept to x <= 3 and episodes 5-40 reached 10,000 steps. With ties at
-    random it reaches G, and 8 episodes end with the shortest greedy path."""
+    every waiting state is worth the same, 0 up to a residue; if rounding ranked the moves,
+    the greedy taxi would keep to x <= 3 and episodes 5-40 would reach 10,000 steps. With
+    ties at random it reaches G, and 8 episodes end with the shortest greedy path."""
     rows, agent = fest.experiments.run_one("taxi", method, run=9, episodes=8, seed=0,
                                            settings=WORKING)
     assert not rows.truncated.any()
