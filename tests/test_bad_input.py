@@ -309,7 +309,7 @@ def _edit_number(text: str) -> str:
 @pytest.mark.parametrize(("damage", "says"), [
     (lambda text: text[: len(text) // 2], "unreadable or corrupt"),   # truncated
     (lambda text: "", "unreadable or corrupt"),                        # empty
-    (lambda text: "[1, 2]", "is not a 'fest-run/2' file"),            # JSON, not a run file
+    (lambda text: "[1, 2]", "is not a 'fest-run/3' file"),            # JSON, not a run file
     (_edit_number, "do not match"),                                    # edited: checksum
 ], ids=["truncated", "empty", "not a run file", "edited"])
 def test_a_corrupt_results_file_is_named(results_dir: Path, damage: Callable[[str], str],

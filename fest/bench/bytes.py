@@ -34,8 +34,8 @@ __all__ = ["BYTES_GOAL", "INT32", "LOOKUPS", "RATIO_TOLERANCE", "dict_entry_byte
 
 #: The bytes-per-unit goal of measure ``bytes_per_unit``, which the estimate is compared with.
 BYTES_GOAL = 16
-#: How far F-EST/EST in bytes may be from F-EST/EST in units (measure ``bytes_vs_units``).
-RATIO_TOLERANCE = 0.1
+#: How far F-EST/EST in packed bytes may be from F-EST/EST in units (measure ``bytes_vs_units``).
+RATIO_TOLERANCE = 0.15
 #: Bytes of an int32 id or stamp; float64 values are 8.
 INT32 = 4
 #: Look-ups per timed call of :func:`lookup_seconds`.

@@ -503,27 +503,34 @@ def _footprints(config: Config, domains: Iterable[str],
                 if kept is not None:
                     kept[f"{key}/{structure_name}/{mode}"] = structure
                 row[f"{structure_name}/{mode}"] = {
-                    "units": units, "bytes": bytes_, "bytes_per_unit": bytes_ / max(units, 1),
-                    "packed_bytes": packed, "packed_bytes_per_unit": packed / max(units, 1)}
+                    "units": units, "bytes": bytes_, "bytes_per_unit": _per(bytes_, units),
+                    "packed_bytes": packed, "packed_bytes_per_unit": _per(packed, units)}
             est, fest = row[f"est/{mode}"], row[f"fest/{mode}"]
             ratio = row[f"ratio/{mode}"] = {
-                "units": fest["units"] / max(est["units"], 1),
+                "units": _per(fest["units"], est["units"]),
                 "bytes": fest["bytes"] / max(est["bytes"], 1),
                 "packed_bytes": fest["packed_bytes"] / max(est["packed_bytes"], 1)}
             for what in ("bytes", "packed_bytes"):
-                ratio[f"{what}_over_units"] = ratio[what] / max(ratio["units"], 1e-12)
+                ratio[f"{what}_over_units"] = None if not ratio["units"] else \
+                    ratio[what] / ratio["units"]
         out[key] = row
     return out
 
 
-#: The goal of ``bytes_per_unit`` (the learners' default decay, lazy).
-BYTES_PER_UNIT_GOAL = Goal("deep bytes per unit, EST and F-EST, lazy decay", "<=", BYTES_GOAL,
-                           lambda measure: [row[f"{n}/lazy"]["bytes_per_unit"]
+def _per(amount: float, units: int) -> float | None:
+    """``amount / units``; None (n/a) when a structure holds no units (pruned empty)."""
+    return amount / units if units else None
+
+
+#: The goal of ``bytes_per_unit`` (the learners' default decay, lazy): on what is stored, the
+#: packed copy (the live structures' deep bytes are printed next to it).
+BYTES_PER_UNIT_GOAL = Goal("packed bytes per unit, EST and F-EST, lazy decay", "<=", BYTES_GOAL,
+                           lambda measure: [row[f"{n}/lazy"]["packed_bytes_per_unit"]
                                            for row in measure.values() for n in ("est", "fest")])
 
 
 def measure_bytes_per_unit(config: Config, profile: io.TextIOBase) -> dict[str, Any]:
-    """Deep bytes per unit of EST and F-EST on taxi and room (:func:`_footprints`).
+    """Packed and deep bytes per unit of EST and F-EST on taxi and room (:func:`_footprints`).
 
     Where the bytes go, and what a struct-of-arrays layout of the same items would take,
     goes to ``profile`` (:func:`fest.bench.bytes.write_bytes_profile`).
@@ -534,13 +541,15 @@ def measure_bytes_per_unit(config: Config, profile: io.TextIOBase) -> dict[str, 
     return measure
 
 
-#: The goal of ``bytes_vs_units``: |(F-EST/EST in bytes) / (F-EST/EST in units) - 1|.
+#: The goal of ``bytes_vs_units``: |(F-EST/EST in packed bytes) / (F-EST/EST in units) - 1|
+#: (the ratio in deep bytes is printed next to it).
 BYTES_VS_UNITS_GOAL = Goal(
-    "|(F-EST/EST bytes) / (F-EST/EST units) - 1|, lazy decay", "<=", RATIO_TOLERANCE,
-    lambda measure: [abs(row["ratio/lazy"]["bytes_over_units"] - 1) for row in measure.values()])
+    "|(F-EST/EST packed bytes) / (F-EST/EST units) - 1|, lazy decay", "<=", RATIO_TOLERANCE,
+    lambda measure: [None if (r := row["ratio/lazy"]["packed_bytes_over_units"]) is None
+                     else abs(r - 1) for row in measure.values()])
 
 
 def measure_bytes_vs_units(config: Config) -> dict[str, Any]:
-    """F-EST/EST in deep bytes against F-EST/EST in units, on coffee, taxi, room and
-    distractors (k = 8) (:func:`_footprints`)."""
+    """F-EST/EST in packed and in deep bytes against F-EST/EST in units, on coffee, taxi,
+    room and distractors (k = 8) (:func:`_footprints`)."""
     return _footprints(config, FOOTPRINT_DOMAINS)

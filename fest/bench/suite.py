@@ -102,7 +102,8 @@ TITLES = {"update_time": "1 update time F-EST/EST", "lazy_decay": "2 lazy/eager 
           "value_iteration": "5 value iteration time fest/pymdptoolbox",
           "agent_episodes": "6 agent throughput on taxi", "memory": "memory",
           "training": "7 training steps/s on taxi / gymnasium Taxi-v4 raw steps/s",
-          "bytes_per_unit": "8 deep bytes per unit", "bytes_vs_units": "9 F-EST/EST bytes vs units"}
+          "bytes_per_unit": "8 packed bytes per unit",
+          "bytes_vs_units": "9 F-EST/EST packed bytes vs units"}
 #: The sections of the profile file that show where the time or memory of a measure goes.
 PROFILED = {"update_time": "=== fest UPDATE-TREE, ### <case>: F-EST/EST update time",
             "training": "=== <method> training",

@@ -61,6 +61,7 @@ __all__ = [
     "job_labels",
     "load_reproduction",
     "plan_jobs",
+    "read_meta",
     "run_jobs",
     "save_reproduction",
     "threshold_label",
@@ -260,6 +261,14 @@ def job_labels(jobs: Iterable[Job]) -> list[str]:
     return sorted(f"{j.reading}/{j.domain}/{j.method}" for j in jobs)
 
 
+def read_meta(results_dir: Path) -> dict:
+    """The ``meta.json`` of a results folder ({} if absent or unreadable)."""
+    try:
+        return json.loads((Path(results_dir) / META_FILE).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+
+
 def expected_seconds(plan: Plan, jobs: Sequence[Job], workers: int,
                      results_dir: Path) -> tuple[float, str] | None:
     """How long the experiments of ``jobs`` should take, and what the guess rests on.
@@ -288,11 +297,7 @@ def expected_seconds(plan: Plan, jobs: Sequence[Job], workers: int,
     def parallel(n: int) -> int:
         return max(1, min(n, len(labels), cores))
 
-    meta: dict = {}
-    try:
-        meta = json.loads((Path(results_dir) / META_FILE).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        pass
+    meta = read_meta(Path(results_dir))
     if meta.get("jobs") == labels and meta.get("size") == plan.size and \
             meta.get("runs") == plan.runs and \
             meta.get("structure_runs") == plan.structure_runs and "experiments_seconds" in meta:

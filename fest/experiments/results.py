@@ -47,14 +47,15 @@ __all__ = [
 ]
 
 #: Format tag of a run file; a file with another tag is refused.
-FORMAT = "fest-run/2"
+FORMAT = "fest-run/3"
 #: Columns of one run's table, in order (those of :func:`fest.experiments.runs.run`).
-COLUMNS = ("run", "episode", *(f.name for f in fields(EpisodeResult)), "tree_bytes")
+COLUMNS = ("run", "episode", *(f.name for f in fields(EpisodeResult)), "tree_bytes",
+           "tree_packed_bytes")
 #: Columns that say which job a row belongs to, put first by :func:`load_run_files`.
 KEY_COLUMNS = ("reading", "domain", "options", "method")
 _DTYPES = {"run": "int64", "episode": "int64",
            **{f.name: {"int": "int64", "float": "float64", "bool": "bool"}[f.type]
-              for f in fields(EpisodeResult)}, "tree_bytes": "int64"}
+              for f in fields(EpisodeResult)}, "tree_bytes": "int64", "tree_packed_bytes": "int64"}
 _SAFE = re.compile(r"[A-Za-z0-9_.=,+-]+")
 
 

@@ -187,9 +187,10 @@ def run_one(domain: EnvSpec, method: str, run: int, episodes: int, seed: int,
     rows = []
     for e in range(episodes):
         result = learner.run_episode(seed=env_seed if e == 0 else None)
-        nbytes = structure.memory_bytes() if measure else 0
+        nbytes, packed = (structure.memory_bytes(), structure.pack().nbytes) if measure \
+            else (0, 0)
         rows.append({"run": run, "episode": e + 1, **dataclasses.asdict(result),
-                     "tree_bytes": nbytes})
+                     "tree_bytes": nbytes, "tree_packed_bytes": packed})
         if on_episode is not None:
             on_episode()
     return pd.DataFrame(rows, columns=list(COLUMNS)), learner
@@ -233,8 +234,9 @@ def run(domain: EnvSpec, method: str, runs: int, episodes: int, seed: int,
     measure_bytes : bool
         Fill ``tree_bytes`` with the deep bytes of the structure after each episode
         (``structure.memory_bytes()``, the ``"bytes"`` of ``size(detail=True,
-        memory=True)`` without the parts; a walk of every object: slower); off, the column
-        holds 0.
+        memory=True)`` without the parts; a walk of every object: slower) and
+        ``tree_packed_bytes`` with the bytes of its packed copy (``structure.pack().nbytes``,
+        :mod:`fest.structures.packed`); off, both columns hold 0.
 
     Returns
     -------
@@ -242,7 +244,7 @@ def run(domain: EnvSpec, method: str, runs: int, episodes: int, seed: int,
         One row per (run, episode): ``run`` (0-based), ``episode`` (1-based, as the thesis
         figures count), steps, reward, reward_per_step, tree_size, update_seconds,
         active_steps, active_seconds, truncated (see :class:`fest.learning.episode.EpisodeResult`;
-        structure columns hold 0 for "q"), tree_bytes.
+        structure columns hold 0 for "q"), tree_bytes, tree_packed_bytes.
 
     Raises
     ------
@@ -310,7 +312,7 @@ class Job:
     pairing : {"paired", "unpaired"}
         How runs share randomness across methods (:func:`run_seed_sequence`).
     measure_bytes : bool
-        Record ``tree_bytes`` after each episode (see :func:`run`).
+        Record ``tree_bytes`` and ``tree_packed_bytes`` after each episode (see :func:`run`).
 
     Raises
     ------

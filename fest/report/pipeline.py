@@ -12,7 +12,6 @@ to ``log`` (``fest reproduce`` passes :func:`print`); it prints nothing itself.
 from __future__ import annotations
 
 import dataclasses
-import json
 import os
 import tempfile
 import time
@@ -24,7 +23,6 @@ import pandas as pd
 import fest.domains
 from fest.experiments.reproduction import (
     CHAPTER4_DOMAINS,
-    META_FILE,
     STRUCTURE_DOMAINS,
     Plan,
     check_separate,
@@ -33,6 +31,7 @@ from fest.experiments.reproduction import (
     job_labels,
     load_reproduction,
     plan_jobs,
+    read_meta,
     run_jobs,
     save_reproduction,
 )
@@ -160,7 +159,7 @@ def reproduce(plan: Plan, domains: Sequence[str] = CHAPTER4_DOMAINS,
         solve_domains(solve, results_dir, THETA, log)
     if from_results:
         results = load_reproduction(results_dir, size)
-        recorded = _meta(results_dir).get("pairing", "unpaired")  # older results: unpaired
+        recorded = read_meta(results_dir).get("pairing", "unpaired")  # older results: unpaired
         plan = dataclasses.replace(plan, pairing=recorded)
     else:
         jobs = plan_jobs(plan, domains, readings, methods)
@@ -202,7 +201,7 @@ def reproduce(plan: Plan, domains: Sequence[str] = CHAPTER4_DOMAINS,
     measured = measured_table(results, COMPARISON_METHODS, domains=STRUCTURE_DOMAINS)
     paths["claims"].parent.mkdir(parents=True, exist_ok=True)
     pictures = [write_claims_picture(claims, reading, figures_dir) for reading in names]
-    seconds = _meta(results_dir).get("experiments_seconds")
+    seconds = read_meta(results_dir).get("experiments_seconds")
     header = "\n\n".join([claims_header(plan, size, names, seconds), *(
         f"![the claims by domain, {reading} reading]"
         f"({Path(os.path.relpath(p, paths['claims'].parent)).as_posix()})"
@@ -223,10 +222,3 @@ def _duration(seconds: float) -> str:
         return f"{seconds / 60:.0f} min"
     return f"{seconds / 3600:.1f} h"
 
-
-def _meta(results_dir: Path) -> dict:
-    """The ``meta.json`` of a results folder ({} if absent or unreadable)."""
-    try:
-        return json.loads((results_dir / META_FILE).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return {}

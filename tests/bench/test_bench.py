@@ -51,13 +51,26 @@ def _leaves(tree, path=()):
         yield path, tree
 
 
+def _no_units(measures, path) -> bool:
+    """True for a per-unit number or a units ratio of measures 8-9 where a structure holds no
+    units (the quick run's few episodes can leave one pruned empty): n/a, not a number."""
+    if path[0] not in ("bytes_per_unit", "bytes_vs_units"):
+        return False
+    row = measures[path[0]][path[1]]
+    if path[2].startswith("ratio/"):
+        mode = path[2].split("/")[1]
+        return path[3] in ("units", "bytes_over_units", "packed_bytes_over_units") and \
+            not (row[f"est/{mode}"]["units"] and row[f"fest/{mode}"]["units"])
+    return path[3].endswith("per_unit") and row[path[2]]["units"] == 0
+
+
 @pytest.mark.slow
 def test_quick_run_has_every_measure_with_finite_numbers(quick):
     results, lines, _ = quick
     assert tuple(results["measures"]) == suite.MEASURES
     for path, value in _leaves(results["measures"]):
         if value is None:
-            assert path in MAY_BE_NONE, path
+            assert path in MAY_BE_NONE or _no_units(results["measures"], path), path
             continue
         if isinstance(value, (int, float)) and not isinstance(value, bool):
             assert math.isfinite(value), (path, value)

@@ -248,19 +248,25 @@ def test_paired_methods_share_the_first_episode_and_unpaired_ones_do_not():
         run("room", "q", runs=1, episodes=1, seed=0, pairing="both")
 
 
-def test_measure_bytes_records_the_deep_bytes_after_each_episode():
+@pytest.mark.parametrize("method", ["est", "fest"])
+def test_measure_bytes_records_the_deep_and_packed_bytes_after_each_episode(method):
     s = READINGS["working"]
-    rows, learner = run_one("taxi", "fest", run=0, episodes=3, seed=0, settings=s,
+    rows, learner = run_one("taxi", method, run=0, episodes=3, seed=0, settings=s,
                             measure_bytes=True)
     detail = learner.structure.size(detail=True, memory=True)
     assert rows["tree_bytes"].iloc[-1] == detail["bytes"]
     assert (rows["tree_bytes"] > rows["tree_size"]).all()  # a unit takes more than a byte
-    plain, _ = run_one("taxi", "fest", run=0, episodes=3, seed=0, settings=s)
-    assert (plain["tree_bytes"] == 0).all()
-    assert numbers(plain.drop(columns="tree_bytes")).equals(
-        numbers(rows.drop(columns="tree_bytes")))
+    # after episode k: the packed bytes of the structure a k-episode run ends with
+    for k in (1, 2, 3):
+        _, shorter = run_one("taxi", method, run=0, episodes=k, seed=0, settings=s)
+        assert rows["tree_packed_bytes"].iloc[k - 1] == shorter.structure.pack().nbytes
+    assert (rows["tree_packed_bytes"] < rows["tree_bytes"]).all()
+    plain, _ = run_one("taxi", method, run=0, episodes=3, seed=0, settings=s)
+    measured = ["tree_bytes", "tree_packed_bytes"]
+    assert (plain[measured] == 0).all().all()
+    assert numbers(plain.drop(columns=measured)).equals(numbers(rows.drop(columns=measured)))
     q, _ = run_one("taxi", "q", run=0, episodes=2, seed=0, settings=s, measure_bytes=True)
-    assert (q["tree_bytes"] == 0).all()
+    assert (q[measured] == 0).all().all()
 
 
 def test_pairing_and_bytes_are_part_of_a_run_identity(tmp_path):
@@ -301,7 +307,7 @@ def test_run_files_detect_corruption(tmp_path):
     path.write_text(json.dumps(record))
     with pytest.raises(ResultsError, match="checksum"):
         read_run(path)
-    path.write_text("{\"format\": \"fest-run/2\", \"job\"")
+    path.write_text("{\"format\": \"fest-run/3\", \"job\"")
     with pytest.raises(ResultsError, match="corrupt"):
         load_run_files(tmp_path)
     with pytest.raises(ResultsError, match="columns"):

@@ -9,6 +9,7 @@ runs it on, and its learner must: satisfy the ``Learner`` protocol; be made agai
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import json
 
 import numpy as np
@@ -153,10 +154,32 @@ def test_evaluation_is_greedy_whatever_epsilon_says() -> None:
 #: Episodes of the finishing test, and its bound: the working reading's max_steps.
 FINISH_EPISODES = 3
 FINISH_SETTINGS = READINGS["working"]
+#: Planned pairs whose finishing a stronger test checks (8 episodes or more, the working
+#: reading, no episode truncated): ``(method, domain) -> (module, test)``, not run twice.
+FINISHED_ELSEWHERE = {
+    ("texdyna", "taxi"): ("test_spiti_texdyna",
+                          "test_texdyna_finishes_every_episode_and_learns_the_optimum"),
+    ("texdyna", "taxi-loc"): ("test_spiti_texdyna",
+                              "test_texdyna_finishes_every_episode_and_learns_the_optimum"),
+    ("spiti", "taxi"): ("test_spiti_texdyna",
+                        "test_reproduction_run_9_on_taxi_finishes_every_episode"),
+}
+FINISHING = [p for p in PLANNED if p not in FINISHED_ELSEWHERE]
+
+
+def test_the_finishing_tests_elsewhere_exist_and_run_those_pairs() -> None:
+    for (method, domain), (module, name) in FINISHED_ELSEWHERE.items():
+        assert (method, domain) in PLANNED
+        test = getattr(importlib.import_module(f"tests.learning.{module}"), name)
+        marks = getattr(test, "pytestmark", [])
+        assert "slow" in {m.name for m in marks}, name
+        values = {str(x) for m in marks if m.name == "parametrize" for v in m.args[1]
+                  for x in (v if isinstance(v, tuple) else (v,))}
+        assert method in values | {name.split("_")[1]} and domain in values | {"taxi"}, name
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("method", "domain"), PLANNED, ids=[f"{m}-{d}" for m, d in PLANNED])
+@pytest.mark.parametrize(("method", "domain"), FINISHING, ids=[f"{m}-{d}" for m, d in FINISHING])
 def test_every_learner_finishes_its_first_episodes(method: str, domain: str) -> None:
     """With the settings the plans run (max_steps 10,000) and a fixed seed, no episode of the
     first few reaches max_steps: the learner gets to the goal, it does not wander."""

@@ -283,22 +283,35 @@ def test_threshold_claims() -> None:
     assert set(plain["verdict"]) == {"not measured"}
 
 
-def test_memory_claims_have_a_bytes_twin() -> None:
+def test_memory_claims_have_a_bytes_and_a_packed_twin() -> None:
+    """Each twin reads its own column: a verdict in units, live bytes and packed bytes may
+    all differ."""
     units = table({(d, m): {"tree_size": 300.0 if m == "est" else 200.0}
                    for d in ("coffee", "taxi", "room") for m in ("est", "fest")})
-    twin = [c for c in C.CLAIMS if c.id in ("fest-less-memory", "fest-less-memory-bytes")]
-    claims = C.evaluate_claims(units, twin).set_index("claim")
+    ids = ("fest-less-memory", "fest-less-memory-bytes", "fest-less-memory-packed")
+    twins = [c for c in C.CLAIMS if c.id in ids]
+    claims = C.evaluate_claims(units, twins).set_index("claim")
     assert claims.loc["fest-less-memory", "verdict"] == "holds"
-    assert claims.loc["fest-less-memory-bytes", "verdict"] == "not measured"  # not recorded
-    measured = units.assign(tree_bytes=np.where(units["method"] == "est", 100.0, 300.0)
-                            * units["tree_size"])
-    claims = C.evaluate_claims(measured, twin).set_index("claim")
+    assert claims.loc[list(ids[1:]), "verdict"].tolist() == ["not measured"] * 2  # not recorded
+    est = units["method"] == "est"
+    # live: F-EST 3 x the bytes per unit (larger); packed: 1.2 x (still smaller: 240 < 300)
+    measured = units.assign(tree_bytes=np.where(est, 100.0, 300.0) * units["tree_size"],
+                            tree_packed_bytes=np.where(est, 5.0, 6.0) * units["tree_size"])
+    claims = C.evaluate_claims(measured, twins).set_index("claim")
     assert claims.loc["fest-less-memory-bytes", "verdict"] == "does not hold"
+    assert claims.loc["fest-less-memory-packed", "verdict"] == "holds"
     assert "Bytes per unit" in claims.loc["fest-less-memory-bytes", "why"]
+    swapped = measured.assign(tree_bytes=measured["tree_packed_bytes"],
+                              tree_packed_bytes=measured["tree_bytes"])
+    claims = C.evaluate_claims(swapped, twins).set_index("claim")
+    assert claims.loc[list(ids[1:]), "verdict"].tolist() == ["holds", "does not hold"]
+    assert "Packed bytes per unit" in claims.loc["fest-less-memory-packed", "why"]
+    assert "room factored-EST 300.0" in claims.loc["fest-less-memory-packed", "why"]
     ids = [c.id for c in C.CLAIMS]
     for claim in ("coffee-fest-smaller", "fest-larger-early", "fest-smaller-after-pruning",
                   "taxi-sizes-similar-after-15", "fest-less-memory"):
         assert ids.index(f"{claim}-bytes") == ids.index(claim) + 1
+        assert ids.index(f"{claim}-packed") == ids.index(claim) + 2
 
 
 def test_the_coffee_tie_by_hand() -> None:

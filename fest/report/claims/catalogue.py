@@ -94,13 +94,21 @@ class Claim:
     figure: str = ""
 
 
-def _memory(claim: Claim, build: Callable[..., tuple[str, Evaluate]], *args: object,
-            **options: object) -> Claim:
-    """The twin of a memory claim measured in real bytes (``tree_bytes``)."""
-    rule, evaluate = build(*args, **options)
-    why = functools.partial(why_bytes, domains=named_domains(rule))
-    return Claim(f"{claim.id}-bytes", claim.figures, claim.thesis, rule, evaluate,
-                 why=why, figure=claim.figure)
+#: The twins of every memory claim: (id suffix, metric). Live bytes are the deep size of the
+#: structure as Python holds it, packed bytes those of its read-only copy in flat arrays.
+MEMORY_TWINS = (("bytes", "tree_bytes"), ("packed", "tree_packed_bytes"))
+
+
+def _memory(claim: Claim, build: Callable[[str], tuple[str, Evaluate]]) -> tuple[Claim, ...]:
+    """The twins of a memory claim measured in real bytes (:data:`MEMORY_TWINS`):
+    ``build(metric)`` gives each its rule and evaluation."""
+    twins = []
+    for suffix, metric in MEMORY_TWINS:
+        rule, evaluate = build(metric)
+        why = functools.partial(why_bytes, domains=named_domains(rule), metric=metric)
+        twins.append(Claim(f"{claim.id}-{suffix}", claim.figures, claim.thesis, rule, evaluate,
+                           why=why, figure=claim.figure))
+    return tuple(twins)
 
 
 _STEPS_CASES = [(d, "q", m) for d in SIZE_DOMAINS for m in ("est", "fest")]
@@ -108,7 +116,7 @@ _STEPS_CASES = [(d, "q", m) for d in SIZE_DOMAINS for m in ("est", "fest")]
 
 def _claims() -> tuple[Claim, ...]:
     """The claims of Chapter 4, in the order of the chapter (memory claims with their bytes
-    twins)."""
+    and packed-bytes twins)."""
     claims = [
         Claim("steps-taxi-room", "4.4, 4.5",
               "The results of taxi and room domains show the advantage of EST more clearly.",
@@ -157,11 +165,11 @@ def _claims() -> tuple[Claim, ...]:
                       rules.greater, "tree_size", [(d, "est", "fest") for d in SIZE_DOMAINS], -10),
                   why=why_variables, figure="fig4.08_tree_size_room.png")
     claims += [
-        smaller, _memory(smaller, rules.smaller_every_episode, "coffee", "tree_bytes"),
-        early, _memory(early, rules.greater, "tree_bytes",
-                       [(d, "fest", "est") for d in SIZE_DOMAINS], 2, 5),
-        after, _memory(after, rules.greater, "tree_bytes",
-                       [(d, "est", "fest") for d in SIZE_DOMAINS], -10),
+        smaller, *_memory(smaller, lambda m: rules.smaller_every_episode("coffee", m)),
+        early, *_memory(early, lambda m: rules.greater(
+            m, [(d, "fest", "est") for d in SIZE_DOMAINS], 2, 5)),
+        after, *_memory(after, lambda m: rules.greater(
+            m, [(d, "est", "fest") for d in SIZE_DOMAINS], -10)),
         Claim("pruning-drop-before-5th", "4.7, 4.8, 4.10, 4.11",
               "After pruning starts, unnecessary parts are deleted from the trees which causes "
               "a significant drop in both plots; ... the first pruning operation starts before "
@@ -200,7 +208,7 @@ def _claims() -> tuple[Claim, ...]:
                                                   [(d, "est", "fest") for d in TREE_DOMAINS], 1),
                  why=why_variables, figure="fig4.08_tree_size_room.png")
     claims += [
-        similar, _memory(similar, rules.similar, "tree_bytes", [("taxi", "fest", "est")], 15),
+        similar, *_memory(similar, lambda m: rules.similar(m, [("taxi", "fest", "est")], 15)),
         Claim("est-prunes-later", "4.7",
               "Although both factored-EST and EST use nearly the same amount of memory after "
               "15th step, it takes more time for EST to prune the tree.",
@@ -279,8 +287,8 @@ def _claims() -> tuple[Claim, ...]:
               previous=rules.previous_unpaired(rules.not_worse, "steps",
                                                [(d, "fest", "est") for d in TREE_DOMAINS]),
               figure="fig4.05_steps_room.png"),
-        less, _memory(less, rules.greater, "tree_bytes",
-                      [(d, "est", "fest") for d in TREE_DOMAINS], 2),
+        less, *_memory(less, lambda m: rules.greater(
+            m, [(d, "est", "fest") for d in TREE_DOMAINS], 2)),
     ]
     return tuple(claims)
 

@@ -270,23 +270,29 @@ def named_domains(text: str) -> list[str]:
 
 
 def why_bytes(results: pd.DataFrame, reading: str, seed: int,
-              domains: Sequence[str] = TREE_DOMAINS) -> str:
-    """Bytes per unit of each structure on ``domains``, next to the units ratio."""
-    if "tree_bytes" not in results.columns:
+              domains: Sequence[str] = TREE_DOMAINS, metric: str = "tree_bytes") -> str:
+    """Bytes per unit of each structure on ``domains``, next to the units ratio: live bytes
+    (``tree_bytes``) or packed bytes (``tree_packed_bytes``)."""
+    if metric not in results.columns:
         return ""
     parts = []
     for domain in [d for d in TREE_DOMAINS if d in domains]:
         for method in ("est", "fest"):
             size = per_run_mean(results, reading, domain, method, "tree_size")
-            nbytes = per_run_mean(results, reading, domain, method, "tree_bytes")
+            nbytes = per_run_mean(results, reading, domain, method, metric)
             if size is None or nbytes is None or np.mean(size) <= 0:
                 continue
-            parts.append(f"{domain} {method_label(method)} {np.mean(nbytes) / np.mean(size):.0f}")
+            digits = 0 if metric == "tree_bytes" else 1
+            parts.append(f"{domain} {method_label(method)} "
+                         f"{np.mean(nbytes) / np.mean(size):.{digits}f}")
     if not parts:
         return ""
-    return ("Bytes per unit of size in this implementation (mean over episodes 2-end): "
-            + ", ".join(parts) + ". Bytes follow how Python stores each structure, units "
-            "the thesis' counting rule (docs/internals.md#size-units); a verdict in bytes "
+    stored = ("Bytes follow how Python stores each live structure" if metric == "tree_bytes"
+              else "Packed bytes are those of the structure's read-only copy in flat arrays "
+                   "(`structure.pack()`, docs/internals.md#packed)")
+    return (f"{'Bytes' if metric == 'tree_bytes' else 'Packed bytes'} per unit of size in this "
+            "implementation (mean over episodes 2-end): " + ", ".join(parts) + f". {stored}, "
+            "units the thesis' counting rule (docs/internals.md#size-units); a verdict in bytes "
             "says which structure is smaller here, one in units which the algorithm keeps "
             "smaller.")
 

@@ -196,10 +196,12 @@ def claims_header(plan: Plan, size: str, readings: Sequence[str],
              f"resamples).{took}",
              "- Episode 1 runs with an empty tree; the thesis omits it from its plots "
              "(docs/ambiguities.md#first-episode), and every window here leaves it out.",
-             "- Memory is measured twice: in the thesis' units (`tree_size`, "
-             "docs/internals.md#size-units) and in real bytes of this implementation "
-             "(`tree_bytes`, the deep size of the structure after each episode); each memory "
-             "claim has a `-bytes` twin with its own verdict.",
+             "- Memory is measured three times: in the thesis' units (`tree_size`, "
+             "docs/internals.md#size-units), in real bytes of this implementation "
+             "(`tree_bytes`, the deep size of the live structure after each episode) and in "
+             "the bytes of its packed copy (`tree_packed_bytes`, the flat arrays of "
+             "`structure.pack()` after each episode, docs/internals.md#packed); each memory "
+             "claim has a `-bytes` and a `-packed` twin, each with its own verdict.",
              "- Timing claims are wall-clock times of this machine.",
              f"- \"Approaches optimal\", everywhere: per run, the first episode >= 2 with steps "
              f"at most {NEAR_OPTIMAL} x the shortest path; a method's episode is the median "

@@ -23,6 +23,7 @@ from fest.learning.methods import METHOD_LABELS
 from fest.models import dp
 
 __all__ = [
+    "BYTE_METRICS",
     "LOCK_IN_EXTRA",
     "MARGIN",
     "NEAR_OPTIMAL",
@@ -218,12 +219,14 @@ def same_runs(results: pd.DataFrame, reading: str, domain: str, a: str, b: str) 
 
 #: What a bytes case says when the run did not record bytes (``measure_bytes`` off).
 NO_BYTES = "bytes not recorded: not measured"
+#: The metrics in bytes: a structure's deep bytes and the bytes of its packed copy.
+BYTE_METRICS = ("tree_bytes", "tree_packed_bytes")
 
 
 def bytes_recorded(results: pd.DataFrame, reading: str, domain: str, methods: Sequence[str],
               metric: str) -> bool:
     """False for a bytes metric that these curves did not record (column absent or all 0)."""
-    if metric != "tree_bytes":
+    if metric not in BYTE_METRICS:
         return True
     if metric not in results.columns:
         return False

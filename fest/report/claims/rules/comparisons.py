@@ -20,6 +20,7 @@ from fest.experiments.stats import (
     resample_means,
 )
 from fest.report.claims.rules.base import (
+    BYTE_METRICS,
     MARGIN,
     NO_BYTES,
     SIMILAR,
@@ -158,7 +159,7 @@ def similar(metric: str, cases: Sequence[Case], first: int = 2,
 def smaller_every_episode(domain: str, metric: str = "tree_size", first: int = 2,
                            paired: bool = True) -> tuple[str, Evaluate]:
     """Rule: EST minus factored-EST is above 0 in every episode of the window."""
-    unit = "bytes" if metric == "tree_bytes" else "units"
+    unit = "bytes" if metric in BYTE_METRICS else "units"
     rule = (f"{domain} {metric}: for every episode {window_text(first, None)}, the 95% bootstrap "
             f"CI of mean EST - mean factored-EST ({how_compared(paired)}) is above 0. Every "
             "episode: holds; at least half: partly; fewer: does not hold")
