@@ -354,13 +354,16 @@ _PLAIN = FuncFormatter(lambda value, _: f"{value:g}")
 def plain_log_ticks(ax: Axes) -> None:
     """Put ``ax``'s y axis on a log scale with ticks labelled as plain numbers.
 
-    1-2-5 ticks (10, 20, 50, 100, ...), and every integer multiple (20, 30, ..., 90) when the
-    axis spans less than a decade, so that a curve covering little of it still gets several
-    labels. Call it after the curves are drawn (the ticks follow the axis limits).
+    1-2-5 ticks (10, 20, 50, 100, ...) when the axis spans a decade or more, 1-2-3-5 when it
+    spans half a decade or more, and every integer multiple (20, 30, ..., 90) when it spans
+    less, so that a curve covering little of it still gets several labels while neighbouring
+    labels (90 and 100 are 0.05 decades apart) stay apart. Call it after the curves are drawn
+    (the ticks follow the axis limits).
     """
     ax.set_yscale("log")
     low, high = ax.get_ylim()
-    subs = (1.0, 2.0, 5.0) if high >= 10 * low else tuple(range(1, 10))
+    subs = (1.0, 2.0, 5.0) if high >= 10 * low else (1.0, 2.0, 3.0, 5.0) \
+        if high >= 10 ** 0.5 * low else tuple(range(1, 10))
     ax.yaxis.set_major_locator(LogLocator(base=10, subs=subs))
     ax.yaxis.set_major_formatter(_PLAIN)
     ax.yaxis.set_minor_formatter(NullFormatter())

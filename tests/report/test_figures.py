@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import itertools
 
+import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 import pytest
@@ -19,6 +20,7 @@ from fest.report.figures import (
     draw_figure,
     figures_with_results,
     optimal_steps,
+    plain_log_ticks,
     write_figures,
 )
 from fest.teaching.legibility import check_legibility
@@ -274,3 +276,20 @@ def test_no_other_figure_draws_an_optimum() -> None:
         if spec.metric != "steps":
             fig = draw_figure(synthetic_results(episodes=3), number, n_boot=10)
             assert not any(optimum_lines(ax) for ax in fig.axes), number
+
+
+@pytest.mark.parametrize("decades", [0.1, 0.3, 0.49, 0.5, 0.7, 0.9, 0.99, 1.0, 2.0, 3.5])
+def test_plain_log_ticks_keep_neighbouring_labels_apart(decades) -> None:
+    """Whatever the span of the axis (a timing curve's range), at least one label is inside it,
+    two from half a decade on, and no two labels are closer than 6% of its height (90 and 100
+    are 0.05 decades apart: on an axis near a decade tall they would overlap)."""
+    for low in (1.1e-5, 8.3e-5, 2.4e-4):
+        fig, ax = plt.subplots()
+        ax.plot([0, 1], [low, low * 10 ** decades])
+        ax.set_ylim(low, low * 10 ** decades)
+        plain_log_ticks(ax)
+        ticks = [t for t in ax.get_yticks() if low <= t <= low * 10 ** decades]
+        plt.close(fig)
+        assert len(ticks) >= (2 if decades >= 0.5 else 1), (low, decades, ticks)
+        gaps = np.diff(np.log10(ticks)) / decades
+        assert gaps.size == 0 or gaps.min() >= 0.06, (low, decades, ticks)
