@@ -191,24 +191,19 @@ def _line_training(fig: Mapping[str, Any], config: Config) -> str:
             f"{fig['gymnasium_steps_per_second']:,.0f} steps/s: " + "; ".join(parts))
 
 
-def _number(value: float | None, digits: int) -> str:
-    """``value`` with ``digits`` decimals; "n/a" for None (a structure without units)."""
-    return "n/a" if value is None else f"{value:.{digits}f}"
-
-
 def _line_footprint(fig: Mapping[str, Any], config: Config) -> str:
     parts = []
     for domain, row in fig.items():
-        cells = [f"{name} {_number(row[f'{name}/{d}']['bytes_per_unit'], 0)} B/unit"
+        cells = [f"{name} {_fmt(row[f'{name}/{d}']['bytes_per_unit'], '.0f')} B/unit"
                  f" ({row[f'{name}/{d}']['units']} units) {d}"
                  for d in ("lazy", "eager") for name in ("est", "fest")]
-        packed = [f"{name} {_number(row[f'{name}/lazy']['packed_bytes_per_unit'], 1)} B/unit "
+        packed = [f"{name} {_fmt(row[f'{name}/lazy']['packed_bytes_per_unit'], '.1f')} B/unit "
                   "packed" for name in ("est", "fest")]
         ratio = row["ratio/lazy"]
-        parts.append(f"{domain}: F-EST/EST {_number(ratio['units'], 2)} units, "
-                     f"{ratio['bytes']:.2f} bytes (x{_number(ratio['bytes_over_units'], 2)}), "
+        parts.append(f"{domain}: F-EST/EST {_fmt(ratio['units'])} units, "
+                     f"{ratio['bytes']:.2f} bytes (x{_fmt(ratio['bytes_over_units'])}), "
                      f"{ratio['packed_bytes']:.2f} packed bytes "
-                     f"(x{_number(ratio['packed_bytes_over_units'], 2)}); "
+                     f"(x{_fmt(ratio['packed_bytes_over_units'])}); "
                      + ", ".join(cells + packed))
     return (f"same {config.footprint_episodes} EST-learner episodes (working reading) in both: "
             + "; ".join(parts))

@@ -26,12 +26,12 @@ from fest.experiments.reproduction import (
     REPRODUCE_DOMAINS,
     RESULTS_FILE,
     STRUCTURE_DOMAINS,
-    STRUCTURE_READING,
     Plan,
     check_separate,
     export_notebook_results,
     folders,
     load_reproduction,
+    structure_reading,
 )
 from fest.experiments.runs import PAIRINGS
 from fest.learning.methods import METHODS
@@ -129,8 +129,7 @@ def _announce(plan: Plan, args: argparse.Namespace, results_dir: Path, figures_d
                                              else "")
         structure = [d for d in learned if d in STRUCTURE_DOMAINS]
         if structure:
-            reading = STRUCTURE_READING if STRUCTURE_READING in args.readings \
-                else args.readings[0]
+            reading = structure_reading(args.readings)
             methods += (f"; spiti, texdyna on {', '.join(structure)} "
                         f"({plan.structure_runs or plan.runs} runs, {reading} reading)")
         print(f"  then learning on {', '.join(learned)} with {methods}; "

@@ -64,6 +64,7 @@ __all__ = [
     "read_meta",
     "run_jobs",
     "save_reproduction",
+    "structure_reading",
     "threshold_label",
 ]
 
@@ -94,6 +95,18 @@ THRESHOLD_DOMAINS = ("taxi", "room")
 THRESHOLD_METHODS = ("est", "fest")
 #: The reading the pruning-threshold sweep scales (the literal one decays once per episode).
 THRESHOLD_READING = "working"
+
+
+def structure_reading(readings: Sequence[str]) -> str | None:
+    """The reading SPITI and TeXDYNA run under among ``readings``: :data:`STRUCTURE_READING`
+    if chosen, else the first (None if there is none).
+
+    Examples
+    --------
+    >>> structure_reading(["literal", "working"]), structure_reading(["literal"])
+    ('working', 'literal')
+    """
+    return STRUCTURE_READING if STRUCTURE_READING in readings else next(iter(readings), None)
 
 
 def threshold_label(reading: str, factor: float) -> str:
@@ -226,13 +239,12 @@ def plan_jobs(plan: Plan, domains: Iterable[str] = CHAPTER4_DOMAINS,
     jobs = []
     chosen = [d for d in CHAPTER4_DOMAINS if d in set(domains)]
     readings = list(readings)
-    structure_reading = STRUCTURE_READING if STRUCTURE_READING in readings else \
-        next(iter(readings), None)
+    chosen_structure_reading = structure_reading(readings)
     for reading in readings:
         settings = plan.settings(reading)
         runs = [(reading, settings, d, m) for d in chosen
                 for m in ((*BASE_METHODS, "hexq") if d == "taxi-loc" else BASE_METHODS)]
-        if reading == structure_reading:
+        if reading == chosen_structure_reading:
             runs += [(reading, settings, d, m) for d in chosen if d in STRUCTURE_DOMAINS
                      for m in STRUCTURE_METHODS]
         if reading == THRESHOLD_READING:
